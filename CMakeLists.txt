@@ -1,0 +1,117 @@
+cmake_minimum_required(VERSION 3.16)
+project(hood_cloth CXX)
+
+set(CMAKE_CXX_STANDARD 17)  # not 20: std_msgs/Header.h does not compile under C++20
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(HOOD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(HOOD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs
+  message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_message_files(FILES GarmentMesh.msg BodyMesh.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES hood_cloth_core hood_cloth_ros
+  CATKIN_DEPENDS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
+                 tf2_msgs message_runtime)
+
+# Warnings are errors on our own code only; third-party headers come in as SYSTEM includes.
+set(HOOD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+
+# One static library per concern, so each part builds and tests on its own. The sources of a
+# concern are every .cpp under src/<concern>/.
+function(hood_concern_library name)
+  cmake_parse_arguments(ARG "" "" "DEPS;SYSTEM_INCLUDES" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  if(sources)
+    add_library(hood_cloth_${name} STATIC ${sources})
+    target_include_directories(hood_cloth_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(hood_cloth_${name} SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${ARG_SYSTEM_INCLUDES})
+    target_compile_options(hood_cloth_${name} PRIVATE ${HOOD_WARNINGS})
+    target_link_libraries(hood_cloth_${name} PUBLIC ${ARG_DEPS} fmt::fmt Threads::Threads)
+  else()
+    add_library(hood_cloth_${name} INTERFACE)
+    target_include_directories(hood_cloth_${name} INTERFACE ${PROJECT_SOURCE_DIR}/include)
+    target_include_directories(hood_cloth_${name} SYSTEM INTERFACE ${EIGEN3_INCLUDE_DIR} ${ARG_SYSTEM_INCLUDES})
+    target_link_libraries(hood_cloth_${name} INTERFACE ${ARG_DEPS} fmt::fmt Threads::Threads)
+  endif()
+endfunction()
+
+# ---- core: no roscpp, no libtorch ----
+hood_concern_library(mesh DEPS assimp::assimp)
+hood_concern_library(spatial DEPS hood_cloth_mesh)
+hood_concern_library(body DEPS hood_cloth_mesh hood_cloth_spatial urdfdom::urdfdom_model yaml-cpp)
+hood_concern_library(assets DEPS hood_cloth_body hood_cloth_mesh)
+hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial)
+hood_concern_library(graph DEPS hood_cloth_mesh hood_cloth_spatial)
+hood_concern_library(model DEPS hood_cloth_graph nlohmann_json::nlohmann_json)
+hood_concern_library(sim DEPS hood_cloth_body hood_cloth_physics hood_cloth_graph hood_cloth_model
+                              yaml-cpp nlohmann_json::nlohmann_json)
+add_library(hood_cloth_core INTERFACE)
+target_link_libraries(hood_cloth_core INTERFACE hood_cloth_mesh hood_cloth_spatial hood_cloth_body
+  hood_cloth_assets
+  hood_cloth_physics hood_cloth_graph hood_cloth_model hood_cloth_sim)
+
+# ---- ROS layer ----
+hood_concern_library(ros DEPS hood_cloth_core ${catkin_LIBRARIES}
+  SYSTEM_INCLUDES ${catkin_INCLUDE_DIRS} ${CATKIN_DEVEL_PREFIX}/include)
+if(TARGET hood_cloth_ros)
+  get_target_property(ros_type hood_cloth_ros TYPE)
+  if(NOT ros_type STREQUAL "INTERFACE_LIBRARY")
+    add_dependencies(hood_cloth_ros ${PROJECT_NAME}_generate_messages_cpp)
+  endif()
+endif()
+
+# ---- executables: a few lines each around the libraries ----
+function(hood_executable name source)
+  add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE ${HOOD_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${ARGN} CLI11::CLI11)
+endfunction()
+file(GLOB tool_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
+foreach(src ${tool_sources})
+  get_filename_component(tool ${src} NAME_WE)
+  hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
+endforeach()
+
+# ---- tests: one gtest binary per folder of test/, mirroring src/ ----
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB test_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/test/*)
+  foreach(dir ${test_dirs})
+    get_filename_component(concern ${dir} NAME)
+    file(GLOB test_sources CONFIGURE_DEPENDS ${dir}/test_*.cpp)
+    if(IS_DIRECTORY ${dir} AND test_sources AND NOT concern STREQUAL "rostest")
+      catkin_add_gtest(test_${concern} ${test_sources} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      target_compile_options(test_${concern} PRIVATE ${HOOD_WARNINGS})
+      target_compile_definitions(test_${concern} PRIVATE
+        HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HOOD_BINARY_DIR="${CATKIN_DEVEL_PREFIX}")
+      if(concern STREQUAL "ros")
+        target_link_libraries(test_${concern} hood_cloth_ros hood_cloth_core)
+      else()
+        target_link_libraries(test_${concern} hood_cloth_core)
+      endif()
+    endif()
+  endforeach()
+endif()

@@ -1,0 +1,1 @@
+#include "hood_cloth/mesh/mesh.h"
