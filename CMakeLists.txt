@@ -16,7 +16,7 @@ if(HOOD_SANITIZE)
 endif()
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs
+  roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs tf2_eigen
   message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(assimp REQUIRED)
@@ -105,6 +105,7 @@ if(CATKIN_ENABLE_TESTING)
     if(IS_DIRECTORY ${dir} AND test_sources AND NOT concern STREQUAL "rostest")
       catkin_add_gtest(test_${concern} ${test_sources} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
       target_compile_options(test_${concern} PRIVATE ${HOOD_WARNINGS})
+      target_link_libraries(test_${concern} GTest::gtest_main)
       target_compile_definitions(test_${concern} PRIVATE
         HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HOOD_BINARY_DIR="${CATKIN_DEVEL_PREFIX}")
       if(concern STREQUAL "ros")

@@ -21,6 +21,7 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_msgs</depend>
+  <depend>tf2_eigen</depend>
   <depend>eigen</depend>
   <depend>assimp</depend>
   <depend>urdfdom</depend>

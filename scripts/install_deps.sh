@@ -6,7 +6,7 @@ export DEBIAN_FRONTEND=noninteractive
 
 packages=(
   # toolchain
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git clang-format
   # ROS 1 from Debian's own packages
   catkin ros-message-generation ros-message-runtime
   libroscpp-dev rosout python3-roslaunch python3-rosmaster python3-rostopic python3-rosnode

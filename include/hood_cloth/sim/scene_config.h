@@ -1,0 +1,86 @@
+// The scene file (YAML): body, garments, materials, pinned sets, time step, solver. Read once
+// into plain structs that validate themselves.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hood_cloth/core/types.h"
+#include "hood_cloth/physics/material.h"
+#include "hood_cloth/physics/newton.h"
+
+namespace hood_cloth {
+
+/// Thrown for an unusable scene file; what() names the file, the key and the reason.
+class SceneError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A set of garment vertices that follows a frame rigidly (a waistband on the pelvis, a towel
+/// corner in a gripper). The offsets are taken in the scene's rest configuration.
+struct PinSetConfig {
+  std::string name;
+  std::string frame;         ///< a body link name or one of SceneConfig::frames
+  std::vector<int> vertices;
+};
+
+struct GarmentConfig {
+  std::string name;
+  std::string mesh;          ///< absolute path of the rest mesh (world frame, body at rest)
+  double mesh_scale = 1.0;   ///< file units -> metres
+  Material material;
+  std::vector<PinSetConfig> pins;
+};
+
+struct BodyConfig {
+  /// "urdf" (URDF + joint motion), "mesh_sequence" (posed meshes), or "none".
+  std::string type = "urdf";
+  std::string urdf;                   ///< absolute path
+  bool prefer_collision = true;
+  std::string motion;                 ///< absolute path of the body-motion bag
+  std::string joint_states_topic = "/joint_states";
+  std::string world_frame = "world";
+  std::string root_frame;             ///< URDF root link; its pose is world -> root_frame on /tf
+  Isometry rest_root = Isometry::Identity();  ///< root pose of the rest configuration
+  std::string mesh_pattern;           ///< mesh_sequence: printf pattern of files
+  double mesh_fps = 30.0;
+};
+
+/// A frame that is not a body link (a gripper), posed from /tf in a motion bag.
+struct ExternalFrameConfig {
+  std::string name;
+  Isometry rest_pose = Isometry::Identity();  ///< world -> frame in the rest configuration
+};
+
+struct SceneConfig {
+  std::string name;
+  std::string path;                   ///< the YAML file this was read from
+  std::string package_root;           ///< folder of the hood_cloth package.xml, for package://
+  double dt = 1.0 / 30.0;             ///< s, one simulation step per body frame
+  BodyConfig body;
+  std::vector<GarmentConfig> garments;
+  std::vector<ExternalFrameConfig> frames;
+  std::string frames_motion;          ///< absolute path of a bag with /tf for `frames` ("" none)
+  PhysicsParams physics;
+  std::string solver = "newton";      ///< "newton" (the reference) or "network"
+  NewtonOptions newton;
+
+  /// Reads and validates a scene file. Relative paths resolve against the file's folder,
+  /// package://hood_cloth/... against the package root. Garments may be given inline or as
+  /// `file: other.yaml` holding the same keys. Throws SceneError naming the file and key.
+  static SceneConfig load(const std::string& path);
+  /// Throws SceneError naming the file and the bad value.
+  void validate() const;
+};
+
+/// Resolves `uri` (package://NAME/rel, file:///abs, absolute, or relative to `base_dir`) to a
+/// path. package:// resolves NAME through `package_paths`, then ROS_PACKAGE_PATH. Throws Error.
+std::string resolve_uri(const std::string& uri, const std::string& base_dir,
+                        const std::map<std::string, std::string>& package_paths = {});
+
+/// Walks up from `path` to the first folder holding a package.xml; "" when none.
+std::string find_package_root(const std::string& path);
+
+}  // namespace hood_cloth

@@ -1,0 +1,194 @@
+#include "hood_cloth/ros/offline_sim.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hood_cloth/ros/bag_io.h"
+#include "hood_cloth/sim/simulator.h"
+
+namespace hood_cloth {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void print_progress(int done, int total, double elapsed) {
+  const int width = 30;
+  const int filled = total > 0 ? width * done / total : width;
+  const double rate = elapsed > 0 ? done / elapsed : 0.0;
+  const double eta = rate > 0 ? (total - done) / rate : 0.0;
+  std::fprintf(stderr, "\r[%s%s] %d/%d frames  %.1f frames/s  ETA %.0f s ",
+               std::string(static_cast<size_t>(filled), '=').c_str(),
+               std::string(static_cast<size_t>(width - filled), ' ').c_str(), done, total, rate, eta);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+// Running statistics of one garment over the run.
+struct GarmentStats {
+  long steps = 0, nan_steps = 0, unconverged = 0;
+  double iterations = 0, max_iterations = 0, seconds = 0;
+  double max_penetration = 0, max_strain = 0, worst_relative_residual = 0;
+  void add(const GarmentStepReport& r) {
+    ++steps;
+    nan_steps += r.finite ? 0 : 1;
+    unconverged += r.newton.converged ? 0 : 1;
+    iterations += r.newton.iterations;
+    max_iterations = std::max(max_iterations, double(r.newton.iterations));
+    seconds += r.newton.seconds;
+    max_penetration = std::max(max_penetration, r.max_penetration);
+    max_strain = std::max(max_strain, r.max_edge_strain);
+    if (r.newton.initial_gradient_norm > 0) {
+      worst_relative_residual = std::max(worst_relative_residual,
+                                         r.newton.gradient_norm / r.newton.initial_gradient_norm);
+    }
+  }
+};
+
+}  // namespace
+
+int run_offline_simulation(const OfflineSimOptions& options) {
+  const auto t_start = Clock::now();
+  const SceneConfig config = SceneConfig::load(options.scene);
+  const SceneModel model = SceneModel::build(config);
+
+  // The body motion: joint states (URDF) or the scene's mesh sequence timing.
+  JointMotion motion;
+  const std::string motion_path = options.motion.empty() ? config.body.motion : options.motion;
+  if (model.body) {
+    if (motion_path.empty()) throw SceneError(fmt::format("{}: body.motion: no motion bag given", config.path));
+    std::vector<std::string> joint_order;
+    for (const auto& j : model.body->joints()) joint_order.push_back(j.name);
+    motion = read_joint_motion_bag(motion_path, config.body.joint_states_topic, joint_order,
+                                   config.body.world_frame,
+                                   config.body.root_frame.empty() ? model.body->root_link()
+                                                                  : config.body.root_frame,
+                                   config.body.rest_root);
+  } else {
+    motion.name = model.body_sequence ? "mesh_sequence" : "static";
+    const auto& times = model.body_sequence ? model.body_sequence->times
+                                            : std::vector<double>{0.0, 10.0};
+    for (double t = times.front(); t <= times.back() + 1e-9; t += config.dt) {
+      motion.times.push_back(t);
+      motion.positions.emplace_back();
+      motion.root_poses.push_back(Isometry::Identity());
+    }
+  }
+  FrameMotion frames_motion;
+  const std::string frames_path =
+      options.frames_motion.empty() ? config.frames_motion : options.frames_motion;
+  std::vector<std::string> external_names;
+  for (const auto& f : config.frames) external_names.push_back(f.name);
+  if (!frames_path.empty() && !external_names.empty()) {
+    frames_motion = read_frame_motion_bag(frames_path, config.body.world_frame, external_names);
+  }
+
+  int total = motion.num_frames();
+  if (options.max_frames > 0) total = std::min(total, options.max_frames);
+
+  Simulator sim(model);
+  SceneState state, previous;
+  sim.reset(state);
+  previous = state;
+  std::vector<GarmentStats> stats(model.garments.size());
+  GarmentBagWriter writer(options.output, config.body.world_frame);
+
+  // The body and frames at motion time t (s from the first input frame).
+  BodyFrame next;
+  std::vector<Isometry> external(external_names.size());
+  Eigen::VectorXd q;
+  Isometry root;
+  auto body_at = [&](double t, BodyFrame& out) {
+    for (size_t f = 0; f < external.size(); ++f) {
+      external[f] = frames_motion.num_frames() > 0
+                        ? sample_frame(frames_motion, static_cast<int>(f), t)
+                        : config.frames[f].rest_pose;
+    }
+    if (model.body) {
+      sample_motion(motion, t, q, root);
+      pose_body_frame(model, q, root, external, t, out);
+    } else {
+      pose_body_frame(model, Eigen::VectorXd(), Isometry::Identity(), external, t, out);
+      if (model.body_sequence) model.body_sequence->sample(t, out.body);
+    }
+  };
+
+  // Steps are taken at the scene's dt; each input frame is answered with the state at its own
+  // time, interpolated between the two steps around it when the rates differ.
+  const double dt = config.dt;
+  Points x, v;
+  for (int i = 0; i < total; ++i) {
+    const double t_in = motion.times[static_cast<size_t>(i)];
+    while (state.time + 1e-9 < t_in) {
+      previous = state;
+      body_at(state.time + dt, next);
+      next.time = state.time + dt;
+      sim.step(state, next);
+      for (size_t g = 0; g < stats.size(); ++g) stats[g].add(state.last_reports[g]);
+    }
+    const double span = state.time - previous.time;
+    const double w = span > 0 ? std::clamp((t_in - previous.time) / span, 0.0, 1.0) : 1.0;
+    for (size_t g = 0; g < model.garments.size(); ++g) {
+      x = (1 - w) * previous.x_curr[g] + w * state.x_curr[g];
+      v = (state.x_curr[g] - state.x_prev[g]) / dt;
+      writer.write(motion.start_stamp + t_in, model.garments[g].name, x, v,
+                   model.garments[g].cloth.faces);
+    }
+    if (options.progress) {
+      print_progress(i + 1, total, std::chrono::duration<double>(Clock::now() - t_start).count());
+    }
+  }
+  writer.close();
+  const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+
+  nlohmann::json summary;
+  summary["scene"] = config.path;
+  summary["motion"] = motion_path;
+  summary["output"] = options.output;
+  summary["solver"] = config.solver;
+  summary["dt"] = dt;
+  summary["input_frames"] = total;
+  summary["steps"] = state.frame;
+  summary["wall_seconds"] = wall;
+  int failures = 0;
+  fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10} {:>9} {:>8} {:>5}\n", "garment", "verts", "steps",
+             "iters", "ms/step", "max pen", "strain", "NaN");
+  for (size_t g = 0; g < stats.size(); ++g) {
+    const auto& s = stats[g];
+    const auto& name = model.garments[g].name;
+    const double mean_iters = s.steps ? s.iterations / s.steps : 0.0;
+    const double ms = s.steps ? 1e3 * s.seconds / s.steps : 0.0;
+    summary["garments"][name] = {{"vertices", model.garments[g].cloth.num_vertices()},
+                                 {"steps", s.steps},
+                                 {"mean_newton_iterations", mean_iters},
+                                 {"max_newton_iterations", s.max_iterations},
+                                 {"unconverged_steps", s.unconverged},
+                                 {"worst_relative_residual", s.worst_relative_residual},
+                                 {"mean_step_ms", ms},
+                                 {"max_penetration_m", s.max_penetration},
+                                 {"max_edge_strain", s.max_strain},
+                                 {"nan_steps", s.nan_steps}};
+    fmt::print("{:<12} {:>6} {:>6} {:>6.1f} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>5}\n", name,
+               model.garments[g].cloth.num_vertices(), s.steps, mean_iters, ms,
+               1e3 * s.max_penetration, 100 * s.max_strain, s.nan_steps);
+    failures += s.nan_steps > 0;
+  }
+  if (!options.summary.empty()) {
+    const std::string tmp = options.summary + ".partial";
+    if (fs::path(options.summary).has_parent_path()) fs::create_directories(fs::path(options.summary).parent_path());
+    std::ofstream(tmp) << summary.dump(2) << "\n";
+    fs::rename(tmp, options.summary);
+  }
+  fmt::print("wrote {} ({} garment messages for {} input frames){}{}, {:.1f} s\n", options.output,
+             writer.messages(), total, options.summary.empty() ? "" : " and ", options.summary, wall);
+  return failures ? 2 : 0;
+}
+
+}  // namespace hood_cloth

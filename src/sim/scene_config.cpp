@@ -1,0 +1,340 @@
+#include "hood_cloth/sim/scene_config.h"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace hood_cloth {
+namespace fs = std::filesystem;
+namespace {
+
+// Context for error messages: the file and the key path being read.
+struct Where {
+  std::string file;
+  std::string key;
+  Where sub(const std::string& k) const { return {file, key.empty() ? k : key + "." + k}; }
+  [[noreturn]] void fail(const std::string& reason) const {
+    throw SceneError(fmt::format("{}: {}: {}", file, key.empty() ? "(top level)" : key, reason));
+  }
+};
+
+void check_keys(const YAML::Node& node, const Where& where, const std::set<std::string>& allowed) {
+  if (!node.IsMap()) where.fail("expected a mapping");
+  for (const auto& kv : node) {
+    const auto key = kv.first.as<std::string>();
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      where.fail(fmt::format("unknown key '{}' (allowed: {})", key, list));
+    }
+  }
+}
+
+template <typename T>
+T read(const YAML::Node& node, const Where& where) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    where.fail(fmt::format("cannot read '{}' as a {}", YAML::Dump(node),
+                           std::is_same_v<T, std::string> ? "string"
+                           : std::is_same_v<T, bool>      ? "boolean"
+                           : std::is_integral_v<T>        ? "integer"
+                                                          : "number"));
+  }
+}
+
+template <typename T>
+void read_opt(const YAML::Node& parent, const std::string& key, const Where& where, T& out) {
+  if (parent[key]) out = read<T>(parent[key], where.sub(key));
+}
+
+Isometry read_pose(const YAML::Node& node, const Where& where) {
+  check_keys(node, where, {"xyz", "rpy"});
+  Isometry pose = Isometry::Identity();
+  auto vec3 = [&](const char* key) {
+    Vec3 v = Vec3::Zero();
+    if (!node[key]) return v;
+    const auto w = where.sub(key);
+    if (!node[key].IsSequence() || node[key].size() != 3) w.fail("expected a list of 3 numbers");
+    for (int i = 0; i < 3; ++i) v[i] = read<double>(node[key][i], w);
+    if (!v.allFinite()) w.fail("values must be finite");
+    return v;
+  };
+  const Vec3 xyz = vec3("xyz"), rpy = vec3("rpy");
+  pose.translation() = xyz;
+  // URDF convention: fixed-axis roll, pitch, yaw = R = Rz(yaw) Ry(pitch) Rx(roll).
+  pose.linear() = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) *
+                   Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+                   Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+                      .toRotationMatrix();
+  return pose;
+}
+
+void read_material(const YAML::Node& node, const Where& where, Material& m) {
+  check_keys(node, where, {"area_density", "mu", "lambda", "bending"});
+  read_opt(node, "area_density", where, m.area_density);
+  read_opt(node, "mu", where, m.mu);
+  read_opt(node, "lambda", where, m.lambda);
+  read_opt(node, "bending", where, m.bending);
+}
+
+YAML::Node load_yaml(const std::string& path) {
+  if (!fs::exists(path)) throw SceneError(fmt::format("{}: file not found", path));
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: not valid YAML: {}", path, e.what()));
+  }
+}
+
+struct Resolver {
+  std::string base_dir;
+  std::map<std::string, std::string> packages;
+  std::string operator()(const YAML::Node& node, const Where& where) const {
+    const auto uri = read<std::string>(node, where);
+    if (uri.empty()) where.fail("path is empty");
+    try {
+      return resolve_uri(uri, base_dir, packages);
+    } catch (const Error& e) {
+      where.fail(e.what());
+    }
+  }
+};
+
+void read_garment_keys(const YAML::Node& node, const Where& where, const Resolver& resolve,
+                       GarmentConfig& g) {
+  read_opt(node, "name", where, g.name);
+  if (node["mesh"]) g.mesh = resolve(node["mesh"], where.sub("mesh"));
+  read_opt(node, "mesh_scale", where, g.mesh_scale);
+  if (node["material"]) read_material(node["material"], where.sub("material"), g.material);
+  if (node["pins"]) {
+    const auto pw = where.sub("pins");
+    if (!node["pins"].IsSequence()) pw.fail("expected a list of pin sets");
+    g.pins.clear();
+    for (size_t i = 0; i < node["pins"].size(); ++i) {
+      const auto& p = node["pins"][i];
+      const auto w = pw.sub(std::to_string(i));
+      check_keys(p, w, {"name", "frame", "vertices"});
+      PinSetConfig pin;
+      read_opt(p, "name", w, pin.name);
+      read_opt(p, "frame", w, pin.frame);
+      if (!p["vertices"] || !p["vertices"].IsSequence()) w.fail("'vertices' must be a list");
+      for (const auto& v : p["vertices"]) pin.vertices.push_back(read<int>(v, w.sub("vertices")));
+      g.pins.push_back(std::move(pin));
+    }
+  }
+}
+
+const std::set<std::string> kGarmentKeys = {"name", "mesh", "mesh_scale", "material", "pins"};
+
+}  // namespace
+
+std::string find_package_root(const std::string& path) {
+  std::error_code ec;
+  fs::path p = fs::absolute(path, ec);
+  if (!fs::is_directory(p)) p = p.parent_path();
+  for (; !p.empty(); p = p.parent_path()) {
+    if (fs::exists(p / "package.xml")) return p.string();
+    if (p == p.root_path()) break;
+  }
+  return "";
+}
+
+std::string resolve_uri(const std::string& uri, const std::string& base_dir,
+                        const std::map<std::string, std::string>& package_paths) {
+  const std::string pkg_prefix = "package://", file_prefix = "file://";
+  if (uri.rfind(pkg_prefix, 0) == 0) {
+    const auto rest = uri.substr(pkg_prefix.size());
+    const auto slash = rest.find('/');
+    const auto name = rest.substr(0, slash);
+    const auto rel = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
+    if (auto it = package_paths.find(name); it != package_paths.end()) {
+      return (fs::path(it->second) / rel).lexically_normal().string();
+    }
+    if (const char* rpp = std::getenv("ROS_PACKAGE_PATH")) {
+      std::stringstream ss(rpp);
+      std::string dir;
+      while (std::getline(ss, dir, ':')) {
+        if (dir.empty()) continue;
+        for (const fs::path& cand : {fs::path(dir) / name, fs::path(dir)}) {
+          if (fs::exists(cand / "package.xml") && cand.filename() == name) {
+            return (cand / rel).lexically_normal().string();
+          }
+        }
+      }
+    }
+    throw Error(fmt::format("cannot resolve '{}': package '{}' not found", uri, name));
+  }
+  if (uri.rfind(file_prefix, 0) == 0) return uri.substr(file_prefix.size());
+  fs::path p(uri);
+  if (p.is_absolute()) return p.lexically_normal().string();
+  return (fs::path(base_dir) / p).lexically_normal().string();
+}
+
+SceneConfig SceneConfig::load(const std::string& path) {
+  SceneConfig cfg;
+  cfg.path = path;
+  const YAML::Node root = load_yaml(path);
+  const Where top{path, ""};
+  check_keys(root, top,
+             {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver"});
+  cfg.package_root = find_package_root(path);
+  Resolver resolve{fs::absolute(path).parent_path().string(), {}};
+  if (!cfg.package_root.empty()) resolve.packages["hood_cloth"] = cfg.package_root;
+
+  read_opt(root, "name", top, cfg.name);
+  read_opt(root, "dt", top, cfg.dt);
+
+  if (root["body"]) {
+    const auto& b = root["body"];
+    const auto w = top.sub("body");
+    check_keys(b, w,
+               {"type", "urdf", "prefer_collision", "motion", "joint_states_topic", "world_frame",
+                "root_frame", "rest_root", "mesh_pattern", "mesh_fps"});
+    read_opt(b, "type", w, cfg.body.type);
+    if (b["urdf"]) cfg.body.urdf = resolve(b["urdf"], w.sub("urdf"));
+    read_opt(b, "prefer_collision", w, cfg.body.prefer_collision);
+    if (b["motion"]) cfg.body.motion = resolve(b["motion"], w.sub("motion"));
+    read_opt(b, "joint_states_topic", w, cfg.body.joint_states_topic);
+    read_opt(b, "world_frame", w, cfg.body.world_frame);
+    read_opt(b, "root_frame", w, cfg.body.root_frame);
+    if (b["rest_root"]) cfg.body.rest_root = read_pose(b["rest_root"], w.sub("rest_root"));
+    if (b["mesh_pattern"]) cfg.body.mesh_pattern = resolve(b["mesh_pattern"], w.sub("mesh_pattern"));
+    read_opt(b, "mesh_fps", w, cfg.body.mesh_fps);
+  } else {
+    cfg.body.type = "none";
+  }
+
+  if (root["frames"]) {
+    const auto w = top.sub("frames");
+    if (!root["frames"].IsSequence()) w.fail("expected a list of frames");
+    for (size_t i = 0; i < root["frames"].size(); ++i) {
+      const auto& f = root["frames"][i];
+      const auto fw = w.sub(std::to_string(i));
+      check_keys(f, fw, {"name", "rest_pose"});
+      ExternalFrameConfig frame;
+      read_opt(f, "name", fw, frame.name);
+      if (f["rest_pose"]) frame.rest_pose = read_pose(f["rest_pose"], fw.sub("rest_pose"));
+      cfg.frames.push_back(frame);
+    }
+  }
+  if (root["frames_motion"]) cfg.frames_motion = resolve(root["frames_motion"], top.sub("frames_motion"));
+
+  if (root["garments"]) {
+    const auto w = top.sub("garments");
+    if (!root["garments"].IsSequence()) w.fail("expected a list of garments");
+    for (size_t i = 0; i < root["garments"].size(); ++i) {
+      const auto& node = root["garments"][i];
+      const auto gw = w.sub(std::to_string(i));
+      auto keys = kGarmentKeys;
+      keys.insert("file");
+      check_keys(node, gw, keys);
+      GarmentConfig g;
+      if (node["file"]) {
+        // A garment file holds the same keys; keys given in the scene override it.
+        const auto file = resolve(node["file"], gw.sub("file"));
+        const YAML::Node gnode = load_yaml(file);
+        const Where fw{file, ""};
+        check_keys(gnode, fw, kGarmentKeys);
+        read_garment_keys(gnode, fw, Resolver{fs::path(file).parent_path().string(), resolve.packages}, g);
+      }
+      read_garment_keys(node, gw, resolve, g);
+      cfg.garments.push_back(std::move(g));
+    }
+  }
+
+  if (root["physics"]) {
+    const auto& p = root["physics"];
+    const auto w = top.sub("physics");
+    check_keys(p, w,
+               {"thickness", "gravity", "collision_eps", "collision_weight", "friction_mu",
+                "friction_radius", "friction_smoothing", "contact_search_radius"});
+    auto& ph = cfg.physics;
+    read_opt(p, "thickness", w, ph.thickness);
+    read_opt(p, "gravity", w, ph.gravity);
+    read_opt(p, "collision_eps", w, ph.collision_eps);
+    read_opt(p, "collision_weight", w, ph.collision_weight);
+    read_opt(p, "friction_mu", w, ph.friction_mu);
+    read_opt(p, "friction_radius", w, ph.friction_radius);
+    read_opt(p, "friction_smoothing", w, ph.friction_smoothing);
+    read_opt(p, "contact_search_radius", w, ph.contact_search_radius);
+  }
+  if (root["solver"]) {
+    const auto& s = root["solver"];
+    const auto w = top.sub("solver");
+    check_keys(s, w, {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
+                      "max_line_search"});
+    read_opt(s, "type", w, cfg.solver);
+    read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
+    read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
+    read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
+    read_opt(s, "max_line_search", w, cfg.newton.max_line_search);
+  }
+  cfg.validate();
+  return cfg;
+}
+
+void SceneConfig::validate() const {
+  const Where top{path.empty() ? std::string("scene") : path, ""};
+  if (!std::isfinite(dt) || dt <= 0 || dt > 1.0) top.sub("dt").fail(fmt::format("{} s is not in (0, 1]", dt));
+  const auto bw = top.sub("body");
+  if (body.type == "urdf") {
+    if (body.urdf.empty()) bw.sub("urdf").fail("a urdf body needs 'urdf'");
+    if (!fs::exists(body.urdf)) bw.sub("urdf").fail(fmt::format("file not found: {}", body.urdf));
+    if (!body.motion.empty() && !fs::exists(body.motion)) {
+      bw.sub("motion").fail(fmt::format("file not found: {}", body.motion));
+    }
+  } else if (body.type == "mesh_sequence") {
+    if (body.mesh_pattern.empty()) bw.sub("mesh_pattern").fail("a mesh_sequence body needs 'mesh_pattern'");
+    if (!std::isfinite(body.mesh_fps) || body.mesh_fps <= 0) bw.sub("mesh_fps").fail("must be > 0");
+  } else if (body.type != "none") {
+    bw.sub("type").fail(fmt::format("'{}' is not one of urdf, mesh_sequence, none", body.type));
+  }
+  if (garments.empty()) top.sub("garments").fail("a scene needs at least one garment");
+  std::set<std::string> names, frame_names;
+  for (const auto& f : frames) {
+    if (f.name.empty()) top.sub("frames").fail("a frame needs a 'name'");
+    if (!frame_names.insert(f.name).second) top.sub("frames").fail(fmt::format("frame '{}' given twice", f.name));
+  }
+  if (!frames_motion.empty() && !fs::exists(frames_motion)) {
+    top.sub("frames_motion").fail(fmt::format("file not found: {}", frames_motion));
+  }
+  for (size_t i = 0; i < garments.size(); ++i) {
+    const auto& g = garments[i];
+    const auto gw = top.sub(fmt::format("garments.{}", i));
+    if (g.name.empty()) gw.sub("name").fail("a garment needs a 'name'");
+    if (!names.insert(g.name).second) gw.sub("name").fail(fmt::format("garment '{}' given twice", g.name));
+    if (g.mesh.empty()) gw.sub("mesh").fail("a garment needs a 'mesh'");
+    if (!fs::exists(g.mesh)) gw.sub("mesh").fail(fmt::format("file not found: {}", g.mesh));
+    if (!std::isfinite(g.mesh_scale) || g.mesh_scale <= 0) gw.sub("mesh_scale").fail("must be > 0");
+    try {
+      g.material.validate(fmt::format("{}: garment '{}' material", top.file, g.name));
+    } catch (const Error& e) {
+      throw SceneError(e.what());
+    }
+    for (const auto& p : g.pins) {
+      if (p.frame.empty()) gw.sub("pins").fail(fmt::format("pin set '{}' needs a 'frame'", p.name));
+      if (p.vertices.empty()) gw.sub("pins").fail(fmt::format("pin set '{}' has no vertices", p.name));
+      for (int v : p.vertices) {
+        if (v < 0) gw.sub("pins").fail(fmt::format("pin set '{}': negative vertex index {}", p.name, v));
+      }
+    }
+  }
+  try {
+    physics.validate(top.file + ": physics");
+    newton.validate(top.file + ": solver");
+  } catch (const Error& e) {
+    throw SceneError(e.what());
+  }
+  if (solver != "newton" && solver != "network") {
+    top.sub("solver.type").fail(fmt::format("'{}' is not one of newton, network", solver));
+  }
+}
+
+}  // namespace hood_cloth

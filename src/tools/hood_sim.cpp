@@ -1,0 +1,25 @@
+// hood_sim: offline simulation of a scene over a body-motion bag (no roscore).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "hood_cloth/ros/offline_sim.h"
+
+int main(int argc, char** argv) {
+  hood_cloth::OfflineSimOptions o;
+  CLI::App app{"Simulate the garments of a scene over a body-motion bag; write a garment bag."};
+  app.add_option("scene", o.scene, "scene YAML")->required()->check(CLI::ExistingFile);
+  app.add_option("-m,--motion", o.motion, "body-motion bag (default: the scene's)");
+  app.add_option("--frames-motion", o.frames_motion, "bag with /tf of the scene's frames");
+  app.add_option("-o,--output", o.output, "garment bag to write")->required();
+  app.add_option("-s,--summary", o.summary, "JSON summary to write");
+  app.add_option("-n,--max-frames", o.max_frames, "stop after this many input frames");
+  app.add_flag("!--no-progress", o.progress, "no progress bar");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return hood_cloth::run_offline_simulation(o);
+  } catch (const std::exception& e) {
+    std::cerr << "hood_sim: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include "../common/temp_dir.h"
+#include "hood_cloth/sim/scene_config.h"
+
+namespace hood_cloth {
+namespace {
+
+using testing::TempDir;
+
+const char* kSquareObj =
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+
+std::string expect_scene_error(const std::string& path) {
+  try {
+    SceneConfig::load(path);
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no SceneError for " << path;
+  return "";
+}
+
+TEST(SceneConfig, ReadsEveryKeyAndResolvesPaths) {
+  TempDir dir;
+  dir.write("garments/square.obj", kSquareObj);
+  dir.write("garments/square.yaml",
+            "name: square\nmesh: square.obj\nmaterial: {mu: 30000}\n"
+            "pins:\n  - {name: corner, frame: gripper, vertices: [0, 3]}\n");
+  const auto scene = dir.write("scenes/s.yaml",
+                               "name: test\n"
+                               "dt: 0.02\n"
+                               "frames:\n  - {name: gripper, rest_pose: {xyz: [1, 2, 3], rpy: [0, 0, 1.5707963267948966]}}\n"
+                               "garments:\n  - file: ../garments/square.yaml\n    material: {bending: 1e-6}\n"
+                               "physics: {collision_weight: 1000}\n"
+                               "solver: {type: newton, max_iterations: 7}\n");
+  const SceneConfig cfg = SceneConfig::load(scene);
+  EXPECT_EQ(cfg.name, "test");
+  EXPECT_DOUBLE_EQ(cfg.dt, 0.02);
+  EXPECT_EQ(cfg.body.type, "none");
+  ASSERT_EQ(cfg.garments.size(), 1u);
+  const auto& g = cfg.garments[0];
+  EXPECT_EQ(g.name, "square");
+  EXPECT_EQ(g.mesh, dir.file("garments/square.obj"));
+  EXPECT_DOUBLE_EQ(g.material.mu, 30000);      // from the garment file
+  EXPECT_DOUBLE_EQ(g.material.bending, 1e-6);  // overridden by the scene
+  EXPECT_DOUBLE_EQ(g.material.lambda, Material().lambda);
+  ASSERT_EQ(g.pins.size(), 1u);
+  EXPECT_EQ(g.pins[0].vertices, (std::vector<int>{0, 3}));
+  ASSERT_EQ(cfg.frames.size(), 1u);
+  EXPECT_TRUE(cfg.frames[0].rest_pose.translation().isApprox(Vec3(1, 2, 3)));
+  EXPECT_TRUE((cfg.frames[0].rest_pose.linear() * Vec3::UnitX()).isApprox(Vec3::UnitY(), 1e-12));
+  EXPECT_DOUBLE_EQ(cfg.physics.collision_weight, 1000);
+  EXPECT_EQ(cfg.newton.max_iterations, 7);
+}
+
+TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
+  TempDir dir;
+  dir.write("square.obj", kSquareObj);
+  const std::string garment = "garments:\n  - {name: g, mesh: square.obj}\n";
+  struct Case {
+    std::string yaml, expected;
+  };
+  const std::vector<Case> cases = {
+      {"dt: -1\n" + garment, "dt: -1 s is not in (0, 1]"},
+      {"dtt: 0.1\n" + garment, "unknown key 'dtt'"},
+      {"dt: fast\n" + garment, "cannot read 'fast' as a number"},
+      {"garments: []\n", "at least one garment"},
+      {"garments:\n  - {name: g, mesh: missing.obj}\n", "file not found"},
+      {"garments:\n  - {name: g, mesh: square.obj}\n  - {name: g, mesh: square.obj}\n",
+       "garment 'g' given twice"},
+      {"garments:\n  - {name: g, mesh: square.obj, material: {mu: -5}}\n", "mu"},
+      {"garments:\n  - {name: g, mesh: square.obj, pins: [{name: p, frame: f, vertices: []}]}\n",
+       "pin set 'p' has no vertices"},
+      {"body: {type: robot}\n" + garment, "'robot' is not one of"},
+      {"body: {type: urdf}\n" + garment, "needs 'urdf'"},
+      {"frames: [{name: a, rest_pose: {xyz: [1, 2]}}]\n" + garment, "list of 3 numbers"},
+      {"solver: {type: magic}\n" + garment, "'magic' is not one of newton, network"},
+      {"[1, 2\n", "not valid YAML"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const auto path = dir.write("scene" + std::to_string(i) + ".yaml", cases[i].yaml);
+    const auto message = expect_scene_error(path);
+    EXPECT_NE(message.find(path), std::string::npos) << message;
+    EXPECT_NE(message.find(cases[i].expected), std::string::npos)
+        << "case " << i << ": " << message;
+  }
+  EXPECT_NE(expect_scene_error(dir.file("nope.yaml")).find("file not found"), std::string::npos);
+}
+
+TEST(ResolveUri, PackageFileRelativeAndAbsolute) {
+  TempDir dir;
+  dir.write("pkg/package.xml", "<package/>");
+  const std::map<std::string, std::string> packages = {{"mine", dir.file("pkg")}};
+  EXPECT_EQ(resolve_uri("package://mine/meshes/a.stl", "/x", packages), dir.file("pkg/meshes/a.stl"));
+  EXPECT_EQ(resolve_uri("file:///abs/b.stl", "/x"), "/abs/b.stl");
+  EXPECT_EQ(resolve_uri("c.stl", "/base/dir"), "/base/dir/c.stl");
+  EXPECT_EQ(resolve_uri("../c.stl", "/base/dir"), "/base/c.stl");
+  EXPECT_EQ(resolve_uri("/abs/d.stl", "/base"), "/abs/d.stl");
+  EXPECT_THROW(resolve_uri("package://absent_pkg_xyz/a.stl", "/x"), Error);
+  EXPECT_EQ(find_package_root(dir.file("pkg/meshes/a.stl")), dir.file("pkg"));
+}
+
+}  // namespace
+}  // namespace hood_cloth
