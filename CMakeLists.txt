@@ -16,7 +16,7 @@ if(HOOD_SANITIZE)
 endif()
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs tf2_eigen
+  roscpp roslib rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs tf2_eigen
   message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(assimp REQUIRED)
@@ -26,6 +26,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); only hood_cloth_train links it
 
 add_message_files(FILES GarmentMesh.msg BodyMesh.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -63,6 +64,7 @@ hood_concern_library(mesh DEPS assimp::assimp)
 hood_concern_library(spatial DEPS hood_cloth_mesh)
 hood_concern_library(body DEPS hood_cloth_mesh hood_cloth_spatial urdfdom::urdfdom_model yaml-cpp)
 hood_concern_library(assets DEPS hood_cloth_body hood_cloth_mesh)
+hood_concern_library(mocap DEPS hood_cloth_body hood_cloth_assets)
 hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial)
 hood_concern_library(graph DEPS hood_cloth_mesh hood_cloth_spatial)
 hood_concern_library(model DEPS hood_cloth_graph nlohmann_json::nlohmann_json)
@@ -70,7 +72,7 @@ hood_concern_library(sim DEPS hood_cloth_body hood_cloth_physics hood_cloth_grap
                               yaml-cpp nlohmann_json::nlohmann_json)
 add_library(hood_cloth_core INTERFACE)
 target_link_libraries(hood_cloth_core INTERFACE hood_cloth_mesh hood_cloth_spatial hood_cloth_body
-  hood_cloth_assets
+  hood_cloth_assets hood_cloth_mocap
   hood_cloth_physics hood_cloth_graph hood_cloth_model hood_cloth_sim)
 
 # ---- ROS layer ----
@@ -83,6 +85,9 @@ if(TARGET hood_cloth_ros)
   endif()
 endif()
 
+# ---- training: the libtorch network, the physics loss, the trainer (links core + libtorch) ----
+hood_concern_library(train DEPS hood_cloth_core ${TORCH_LIBRARIES})
+
 # ---- executables: a few lines each around the libraries ----
 function(hood_executable name source)
   add_executable(${name} ${source})
@@ -92,7 +97,11 @@ endfunction()
 file(GLOB tool_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(src ${tool_sources})
   get_filename_component(tool ${src} NAME_WE)
-  hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
+  if(tool MATCHES "^hood_(train|eval)")
+    hood_executable(${tool} ${src} hood_cloth_train hood_cloth_ros hood_cloth_core)
+  else()
+    hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
+  endif()
 endforeach()
 
 # ---- tests: one gtest binary per folder of test/, mirroring src/ ----
@@ -110,9 +119,17 @@ if(CATKIN_ENABLE_TESTING)
         HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HOOD_BINARY_DIR="${CATKIN_DEVEL_PREFIX}")
       if(concern STREQUAL "ros")
         target_link_libraries(test_${concern} hood_cloth_ros hood_cloth_core)
+      elseif(concern STREQUAL "train")
+        target_link_libraries(test_${concern} hood_cloth_train hood_cloth_core)
       else()
         target_link_libraries(test_${concern} hood_cloth_core)
       endif()
     endif()
   endforeach()
+
+  # rostests: the real node and real ROS tools, each with a gtest client.
+  add_rostest_gtest(test_fk_vs_rsp test/rostest/fk_vs_robot_state_publisher.test
+                    test/rostest/test_fk_vs_rsp.cpp)
+  target_compile_options(test_fk_vs_rsp PRIVATE ${HOOD_WARNINGS})
+  target_link_libraries(test_fk_vs_rsp hood_cloth_ros hood_cloth_core)
 endif()

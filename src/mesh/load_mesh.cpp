@@ -1,0 +1,210 @@
+// load_mesh() and weld_vertices().
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <fmt/format.h>
+#include <assimp/Importer.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+
+#include "hood_cloth/mesh/mesh.h"
+
+namespace hood_cloth {
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& reason) {
+  throw MeshError(fmt::format("{}: {}", path, reason));
+}
+
+using Cell = std::array<std::int64_t, 3>;
+
+struct CellHash {
+  size_t operator()(const Cell& c) const {
+    // Large odd multipliers spread neighbouring cells over the buckets.
+    const auto u = [](std::int64_t v) { return static_cast<std::uint64_t>(v); };
+    return static_cast<size_t>(u(c[0]) * 0x9E3779B97F4A7C15ULL ^ u(c[1]) * 0xC2B2AE3D27D4EB4FULL ^
+                               u(c[2]) * 0x165667B19E3779F9ULL);
+  }
+};
+
+/// Appends the triangles of every mesh under `node`, transformed to the scene root frame.
+void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
+             std::vector<Vec3>& vertices, std::vector<std::array<int, 3>>& triangles) {
+  Eigen::Matrix4d local;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) local(r, c) = node.mTransformation[r][c];
+  }
+  const Eigen::Matrix4d to_root = parent * local;  // assimp matrices act on column vectors
+  // A mirroring transform turns counter-clockwise into clockwise; glTF states it, and it holds
+  // for every format: swap two corners to keep the winding seen from the same side.
+  const bool mirrored = to_root.topLeftCorner<3, 3>().determinant() < 0.0;
+  std::vector<int> index;
+  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    // Only vertices used by a triangle are kept: points and lines are dropped with their vertices.
+    index.assign(mesh.mNumVertices, -1);
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // a point or a line (polygons were triangulated)
+      std::array<int, 3> tri;
+      for (int k = 0; k < 3; ++k) {
+        const unsigned v = face.mIndices[k];
+        if (index[v] < 0) {
+          index[v] = static_cast<int>(vertices.size());
+          const aiVector3D& p = mesh.mVertices[v];
+          const Eigen::Vector4d q = to_root * Eigen::Vector4d(p.x, p.y, p.z, 1.0);
+          vertices.push_back(q.head<3>() / q[3]);
+        }
+        tri[k] = index[v];
+      }
+      if (mirrored) std::swap(tri[1], tri[2]);
+      triangles.push_back(tri);
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) {
+    collect(scene, *node.mChildren[c], to_root, vertices, triangles);
+  }
+}
+
+}  // namespace
+
+int weld_vertices(TriMesh& mesh, double tolerance) {
+  if (!std::isfinite(tolerance) || tolerance < 0.0) {
+    throw MeshError(
+        fmt::format("weld_vertices: tolerance must be finite and >= 0 m, got {}", tolerance));
+  }
+  const int n = mesh.num_vertices();
+  if (n == 0) return 0;
+  double extent = 0.0;
+  for (int v = 0; v < n; ++v) {
+    if (mesh.vertices.row(v).allFinite()) {
+      extent = std::max(extent, mesh.vertices.row(v).cwiseAbs().maxCoeff());
+    }
+  }
+  // A cell at least as large as the tolerance puts every match in the 27 cells around a point;
+  // the floor on the size keeps cell coordinates far inside int64 for tiny tolerances.
+  const double cell_size =
+      std::max({tolerance, extent * 1e-12, std::numeric_limits<double>::min()});
+  const double tol2 = tolerance * tolerance;
+
+  std::unordered_map<Cell, int, CellHash> first_in_cell;  // -> head of a list through `next`
+  first_in_cell.reserve(n);
+  std::vector<int> next;  // next kept vertex of the same cell, over kept vertices
+  std::vector<int> kept;  // original index of each kept vertex
+  std::vector<int> new_index(n);
+  for (int v = 0; v < n; ++v) {
+    const Vec3 p = mesh.vertices.row(v).transpose();
+    const int id = static_cast<int>(kept.size());
+    if (!p.allFinite()) {
+      new_index[v] = id;
+      kept.push_back(v);
+      next.push_back(-1);
+      continue;
+    }
+    Cell cell;
+    for (int k = 0; k < 3; ++k) cell[k] = static_cast<std::int64_t>(std::floor(p[k] / cell_size));
+    int match = -1;
+    for (int dx = -1; dx <= 1 && match < 0; ++dx) {
+      for (int dy = -1; dy <= 1 && match < 0; ++dy) {
+        for (int dz = -1; dz <= 1 && match < 0; ++dz) {
+          const auto it = first_in_cell.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
+          if (it == first_in_cell.end()) continue;
+          for (int k = it->second; k >= 0; k = next[k]) {
+            if ((mesh.vertices.row(kept[k]).transpose() - p).squaredNorm() <= tol2) {
+              match = k;
+              break;
+            }
+          }
+        }
+      }
+    }
+    if (match >= 0) {
+      new_index[v] = match;
+      continue;
+    }
+    new_index[v] = id;
+    kept.push_back(v);
+    const auto [it, inserted] = first_in_cell.try_emplace(cell, id);
+    next.push_back(inserted ? -1 : it->second);
+    it->second = id;
+  }
+  const int num_kept = static_cast<int>(kept.size());
+  if (num_kept == n) return 0;
+  Points welded(num_kept, 3);
+  for (int k = 0; k < num_kept; ++k) welded.row(k) = mesh.vertices.row(kept[k]);
+  mesh.vertices = std::move(welded);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const int v = mesh.faces(f, k);
+      if (v >= 0 && v < n) mesh.faces(f, k) = new_index[v];  // others: validate_mesh reports
+    }
+  }
+  return n - num_kept;
+}
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+  if (!std::isfinite(options.scale) || options.scale <= 0.0) {
+    fail(path, fmt::format("scale must be finite and > 0, got {}", options.scale));
+  }
+  if (!std::isfinite(options.weld_tolerance) || options.weld_tolerance < 0.0) {
+    fail(path,
+         fmt::format("weld_tolerance must be finite and >= 0 m, got {}", options.weld_tolerance));
+  }
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) fail(path, "file does not exist");
+  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+
+  Assimp::Importer importer;
+  // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  // JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the
+  // weld below merges by position.
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  if (scene->mRootNode != nullptr) {
+    collect(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), vertices, triangles);
+  }
+  if (triangles.empty()) {
+    fail(path, "no triangles in the file (points and lines are ignored)");
+  }
+
+  TriMesh mesh;
+  mesh.vertices.resize(static_cast<Eigen::Index>(vertices.size()), 3);
+  for (size_t v = 0; v < vertices.size(); ++v) {
+    mesh.vertices.row(v) = options.scale * vertices[v].transpose();
+  }
+  mesh.faces.resize(static_cast<Eigen::Index>(triangles.size()), 3);
+  for (size_t f = 0; f < triangles.size(); ++f) {
+    mesh.faces.row(f) << triangles[f][0], triangles[f][1], triangles[f][2];
+  }
+  weld_vertices(mesh, options.weld_tolerance);
+  if (!options.validate) return mesh;
+
+  if (options.validation.remove_degenerate) {
+    // A triangle with two corners within the weld tolerance has zero area at that tolerance.
+    int kept = 0;
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      const auto t = mesh.faces.row(f);
+      if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) mesh.faces.row(kept++) = t;
+    }
+    mesh.faces.conservativeResize(kept, 3);
+    if (kept == 0) fail(path, "no triangles left: welding collapsed them all");
+  }
+  validate_mesh(mesh, path, options.validation);
+  return mesh;
+}
+
+}  // namespace hood_cloth

@@ -1,1 +1,0 @@
-#include "hood_cloth/mesh/mesh.h"

@@ -1,0 +1,160 @@
+// Small meshes and file helpers shared by the mesh tests.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <array>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "hood_cloth/core/types.h"
+#include "hood_cloth/mesh/mesh.h"
+
+namespace hood_cloth {
+namespace test {
+
+/// A fresh directory under the system temp dir, removed with its contents on destruction.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "hood_mesh_XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+  /// Writes `contents` to `name` in this directory and returns its path.
+  std::string write(const std::string& name, const std::string& contents) const {
+    const std::string p = file(name);
+    std::ofstream out(p, std::ios::binary);
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    return p;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// A regular grid of nx x ny unit quads in the plane z = 0, each split along its (i,j)-(i+1,j+1)
+/// diagonal, counter-clockwise seen from +z. Vertex (i, j) is j * (nx + 1) + i at (i, j, 0) * h.
+inline TriMesh grid(int nx, int ny, double h = 1.0) {
+  TriMesh m;
+  m.vertices.resize((nx + 1) * (ny + 1), 3);
+  for (int j = 0; j <= ny; ++j) {
+    for (int i = 0; i <= nx; ++i) m.vertices.row(j * (nx + 1) + i) << i * h, j * h, 0.0;
+  }
+  m.faces.resize(2 * nx * ny, 3);
+  int f = 0;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
+      m.faces.row(f++) << a, b, c;
+      m.faces.row(f++) << a, c, d;
+    }
+  }
+  return m;
+}
+
+/// The unit square with corners 0 (0,0), 1 (1,0), 2 (1,1), 3 (0,1) at z = 0, as the triangles
+/// (0,1,2) and (0,2,3), counter-clockwise seen from +z.
+inline TriMesh square() {
+  TriMesh m;
+  m.vertices.resize(4, 3);
+  m.vertices << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  m.faces.resize(2, 3);
+  m.faces << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
+/// The closed unit cube [0,1]^3, vertex x + 2y + 4z at (x, y, z), 12 triangles wound outwards.
+inline TriMesh cube() {
+  TriMesh m;
+  m.vertices.resize(8, 3);
+  for (int v = 0; v < 8; ++v) m.vertices.row(v) << (v & 1), ((v >> 1) & 1), ((v >> 2) & 1);
+  m.faces.resize(12, 3);
+  m.faces << 0, 2, 3, 0, 3, 1,  // z = 0
+      4, 5, 7, 4, 7, 6,         // z = 1
+      0, 1, 5, 0, 5, 4,         // y = 0
+      2, 6, 7, 2, 7, 3,         // y = 1
+      0, 4, 6, 0, 6, 2,         // x = 0
+      1, 3, 7, 1, 7, 5;         // x = 1
+  return m;
+}
+
+/// `a` and `b` as one mesh (b's indices shifted).
+inline TriMesh concat(const TriMesh& a, const TriMesh& b) {
+  TriMesh m;
+  m.vertices.resize(a.num_vertices() + b.num_vertices(), 3);
+  m.vertices << a.vertices, b.vertices;
+  m.faces.resize(a.num_faces() + b.num_faces(), 3);
+  m.faces << a.faces, (b.faces.array() + a.num_vertices()).matrix();
+  return m;
+}
+
+/// Triangles as sets of corner positions, each rotated to start at its smallest corner so that
+/// winding is kept and the starting corner does not matter.
+inline std::vector<std::array<std::array<double, 3>, 3>> surface(const TriMesh& m) {
+  std::vector<std::array<std::array<double, 3>, 3>> tris;
+  for (int f = 0; f < m.num_faces(); ++f) {
+    std::array<std::array<double, 3>, 3> t;
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) t[k][c] = m.vertices(m.faces(f, k), c);
+    }
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    tris.push_back(t);
+  }
+  std::sort(tris.begin(), tris.end());
+  return tris;
+}
+
+/// Expects `actual` to be `expected` up to vertex and triangle order (positions within `tol`).
+inline void expect_same_surface(const TriMesh& actual, const TriMesh& expected, double tol = 1e-6) {
+  ASSERT_EQ(actual.num_vertices(), expected.num_vertices());
+  ASSERT_EQ(actual.num_faces(), expected.num_faces());
+  // Snap actual positions to the expected ones, so float round-off does not reorder the sort.
+  TriMesh snapped = actual;
+  for (int v = 0; v < actual.num_vertices(); ++v) {
+    int best = 0;
+    for (int w = 1; w < expected.num_vertices(); ++w) {
+      if ((expected.vertices.row(w) - actual.vertices.row(v)).norm() <
+          (expected.vertices.row(best) - actual.vertices.row(v)).norm()) {
+        best = w;
+      }
+    }
+    ASSERT_LT((expected.vertices.row(best) - actual.vertices.row(v)).norm(), tol)
+        << "vertex " << v << " of the loaded mesh matches no expected vertex";
+    snapped.vertices.row(v) = expected.vertices.row(best);
+  }
+  EXPECT_EQ(surface(snapped), surface(expected));
+}
+
+/// Expects `fn` to throw MeshError whose message starts with `name` + ": " and contains every
+/// string of `parts`.
+template <typename Fn>
+void expect_mesh_error(Fn&& fn, const std::string& name, const std::vector<std::string>& parts) {
+  try {
+    fn();
+    ADD_FAILURE() << "no MeshError thrown";
+  } catch (const MeshError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(name + ": ", 0), 0u)
+        << "message does not start with '" << name << ": ': " << what;
+    for (const std::string& p : parts) {
+      EXPECT_NE(what.find(p), std::string::npos) << "'" << p << "' not in: " << what;
+    }
+  }
+}
+
+}  // namespace test
+}  // namespace hood_cloth
