@@ -9,7 +9,7 @@ packages=(
   build-essential cmake pkg-config git clang-format
   # ROS 1 from Debian's own packages
   catkin ros-message-generation ros-message-runtime
-  libroscpp-dev rosout python3-roslaunch python3-rosmaster python3-rostopic python3-rosnode
+  libroscpp-dev libroslib-dev rosout python3-roslaunch python3-rosmaster python3-rostopic python3-rosnode
   rosbash rospack-tools python3-catkin-pkg
   libstd-msgs-dev libgeometry-msgs-dev libsensor-msgs-dev libvisualization-msgs-dev
   ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-visualization-msgs
@@ -18,8 +18,13 @@ packages=(
   librosbag-dev librosbag-storage-dev python3-rosbag
   liburdfdom-dev liburdf-dev ros-robot-state-publisher
   python3-rostest librostest-dev libgtest-dev
+  # cloth_node: nodelet, diagnostics, dynamic_reconfigure; rviz for the demo, xvfb for screenshots
+  libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
+  libdiagnostic-updater-dev libdiagnostic-msgs-dev ros-diagnostic-msgs python3-diagnostic-msgs
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
+  rviz xvfb
   # geometry, config, command line
-  libassimp-dev libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  libassimp-dev libeigen3-dev libpng-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   # learning: libtorch (CPU) with a fast BLAS
   libtorch-dev libopenblas0-pthread
   # benchmarks

@@ -1,5 +1,7 @@
 #include "hood_cloth/sim/scene_config.h"
 
+#include "hood_cloth/body/resource.h"
+
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
@@ -69,10 +71,10 @@ Isometry read_pose(const YAML::Node& node, const Where& where) {
   const Vec3 xyz = vec3("xyz"), rpy = vec3("rpy");
   pose.translation() = xyz;
   // URDF convention: fixed-axis roll, pitch, yaw = R = Rz(yaw) Ry(pitch) Rx(roll).
-  pose.linear() = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) *
-                   Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
-                   Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
-                      .toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+       Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+          .toRotationMatrix();
   return pose;
 }
 
@@ -93,6 +95,7 @@ YAML::Node load_yaml(const std::string& path) {
   }
 }
 
+// Paths in a scene file: package://, file://, absolute, or relative to the file's folder.
 struct Resolver {
   std::string base_dir;
   std::map<std::string, std::string> packages;
@@ -100,7 +103,7 @@ struct Resolver {
     const auto uri = read<std::string>(node, where);
     if (uri.empty()) where.fail("path is empty");
     try {
-      return resolve_uri(uri, base_dir, packages);
+      return ResourceResolver(base_dir, packages).resolve(uri);
     } catch (const Error& e) {
       where.fail(e.what());
     }
@@ -146,37 +149,6 @@ std::string find_package_root(const std::string& path) {
   return "";
 }
 
-std::string resolve_uri(const std::string& uri, const std::string& base_dir,
-                        const std::map<std::string, std::string>& package_paths) {
-  const std::string pkg_prefix = "package://", file_prefix = "file://";
-  if (uri.rfind(pkg_prefix, 0) == 0) {
-    const auto rest = uri.substr(pkg_prefix.size());
-    const auto slash = rest.find('/');
-    const auto name = rest.substr(0, slash);
-    const auto rel = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
-    if (auto it = package_paths.find(name); it != package_paths.end()) {
-      return (fs::path(it->second) / rel).lexically_normal().string();
-    }
-    if (const char* rpp = std::getenv("ROS_PACKAGE_PATH")) {
-      std::stringstream ss(rpp);
-      std::string dir;
-      while (std::getline(ss, dir, ':')) {
-        if (dir.empty()) continue;
-        for (const fs::path& cand : {fs::path(dir) / name, fs::path(dir)}) {
-          if (fs::exists(cand / "package.xml") && cand.filename() == name) {
-            return (cand / rel).lexically_normal().string();
-          }
-        }
-      }
-    }
-    throw Error(fmt::format("cannot resolve '{}': package '{}' not found", uri, name));
-  }
-  if (uri.rfind(file_prefix, 0) == 0) return uri.substr(file_prefix.size());
-  fs::path p(uri);
-  if (p.is_absolute()) return p.lexically_normal().string();
-  return (fs::path(base_dir) / p).lexically_normal().string();
-}
-
 SceneConfig SceneConfig::load(const std::string& path) {
   SceneConfig cfg;
   cfg.path = path;
@@ -205,7 +177,8 @@ SceneConfig SceneConfig::load(const std::string& path) {
     read_opt(b, "world_frame", w, cfg.body.world_frame);
     read_opt(b, "root_frame", w, cfg.body.root_frame);
     if (b["rest_root"]) cfg.body.rest_root = read_pose(b["rest_root"], w.sub("rest_root"));
-    if (b["mesh_pattern"]) cfg.body.mesh_pattern = resolve(b["mesh_pattern"], w.sub("mesh_pattern"));
+    if (b["mesh_pattern"])
+      cfg.body.mesh_pattern = resolve(b["mesh_pattern"], w.sub("mesh_pattern"));
     read_opt(b, "mesh_fps", w, cfg.body.mesh_fps);
   } else {
     cfg.body.type = "none";
@@ -224,7 +197,8 @@ SceneConfig SceneConfig::load(const std::string& path) {
       cfg.frames.push_back(frame);
     }
   }
-  if (root["frames_motion"]) cfg.frames_motion = resolve(root["frames_motion"], top.sub("frames_motion"));
+  if (root["frames_motion"])
+    cfg.frames_motion = resolve(root["frames_motion"], top.sub("frames_motion"));
 
   if (root["garments"]) {
     const auto w = top.sub("garments");
@@ -242,7 +216,8 @@ SceneConfig SceneConfig::load(const std::string& path) {
         const YAML::Node gnode = load_yaml(file);
         const Where fw{file, ""};
         check_keys(gnode, fw, kGarmentKeys);
-        read_garment_keys(gnode, fw, Resolver{fs::path(file).parent_path().string(), resolve.packages}, g);
+        read_garment_keys(gnode, fw,
+                          Resolver{fs::path(file).parent_path().string(), resolve.packages}, g);
       }
       read_garment_keys(node, gw, resolve, g);
       cfg.garments.push_back(std::move(g));
@@ -268,8 +243,9 @@ SceneConfig SceneConfig::load(const std::string& path) {
   if (root["solver"]) {
     const auto& s = root["solver"];
     const auto w = top.sub("solver");
-    check_keys(s, w, {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
-                      "max_line_search"});
+    check_keys(
+        s, w,
+        {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search"});
     read_opt(s, "type", w, cfg.solver);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
@@ -282,7 +258,8 @@ SceneConfig SceneConfig::load(const std::string& path) {
 
 void SceneConfig::validate() const {
   const Where top{path.empty() ? std::string("scene") : path, ""};
-  if (!std::isfinite(dt) || dt <= 0 || dt > 1.0) top.sub("dt").fail(fmt::format("{} s is not in (0, 1]", dt));
+  if (!std::isfinite(dt) || dt <= 0 || dt > 1.0)
+    top.sub("dt").fail(fmt::format("{} s is not in (0, 1]", dt));
   const auto bw = top.sub("body");
   if (body.type == "urdf") {
     if (body.urdf.empty()) bw.sub("urdf").fail("a urdf body needs 'urdf'");
@@ -291,7 +268,8 @@ void SceneConfig::validate() const {
       bw.sub("motion").fail(fmt::format("file not found: {}", body.motion));
     }
   } else if (body.type == "mesh_sequence") {
-    if (body.mesh_pattern.empty()) bw.sub("mesh_pattern").fail("a mesh_sequence body needs 'mesh_pattern'");
+    if (body.mesh_pattern.empty())
+      bw.sub("mesh_pattern").fail("a mesh_sequence body needs 'mesh_pattern'");
     if (!std::isfinite(body.mesh_fps) || body.mesh_fps <= 0) bw.sub("mesh_fps").fail("must be > 0");
   } else if (body.type != "none") {
     bw.sub("type").fail(fmt::format("'{}' is not one of urdf, mesh_sequence, none", body.type));
@@ -300,7 +278,8 @@ void SceneConfig::validate() const {
   std::set<std::string> names, frame_names;
   for (const auto& f : frames) {
     if (f.name.empty()) top.sub("frames").fail("a frame needs a 'name'");
-    if (!frame_names.insert(f.name).second) top.sub("frames").fail(fmt::format("frame '{}' given twice", f.name));
+    if (!frame_names.insert(f.name).second)
+      top.sub("frames").fail(fmt::format("frame '{}' given twice", f.name));
   }
   if (!frames_motion.empty() && !fs::exists(frames_motion)) {
     top.sub("frames_motion").fail(fmt::format("file not found: {}", frames_motion));
@@ -309,7 +288,8 @@ void SceneConfig::validate() const {
     const auto& g = garments[i];
     const auto gw = top.sub(fmt::format("garments.{}", i));
     if (g.name.empty()) gw.sub("name").fail("a garment needs a 'name'");
-    if (!names.insert(g.name).second) gw.sub("name").fail(fmt::format("garment '{}' given twice", g.name));
+    if (!names.insert(g.name).second)
+      gw.sub("name").fail(fmt::format("garment '{}' given twice", g.name));
     if (g.mesh.empty()) gw.sub("mesh").fail("a garment needs a 'mesh'");
     if (!fs::exists(g.mesh)) gw.sub("mesh").fail(fmt::format("file not found: {}", g.mesh));
     if (!std::isfinite(g.mesh_scale) || g.mesh_scale <= 0) gw.sub("mesh_scale").fail("must be > 0");
@@ -320,9 +300,11 @@ void SceneConfig::validate() const {
     }
     for (const auto& p : g.pins) {
       if (p.frame.empty()) gw.sub("pins").fail(fmt::format("pin set '{}' needs a 'frame'", p.name));
-      if (p.vertices.empty()) gw.sub("pins").fail(fmt::format("pin set '{}' has no vertices", p.name));
+      if (p.vertices.empty())
+        gw.sub("pins").fail(fmt::format("pin set '{}' has no vertices", p.name));
       for (int v : p.vertices) {
-        if (v < 0) gw.sub("pins").fail(fmt::format("pin set '{}': negative vertex index {}", p.name, v));
+        if (v < 0)
+          gw.sub("pins").fail(fmt::format("pin set '{}': negative vertex index {}", p.name, v));
       }
     }
   }

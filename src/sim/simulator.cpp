@@ -46,9 +46,10 @@ SceneModel SceneModel::build(const SceneConfig& config) {
       pin.name = pc.name;
       pin.frame = model.frame_index(pc.frame);
       if (pin.frame < 0) {
-        throw SceneError(fmt::format("{}: garment '{}' pin set '{}': frame '{}' is neither a body "
-                                     "link nor a scene frame",
-                                     config.path, gc.name, pc.name, pc.frame));
+        throw SceneError(
+            fmt::format("{}: garment '{}' pin set '{}': frame '{}' is neither a body "
+                        "link nor a scene frame",
+                        config.path, gc.name, pc.name, pc.frame));
       }
       pin.vertices = pc.vertices;
       pin.local.resize(static_cast<Eigen::Index>(pin.vertices.size()), 3);
@@ -56,10 +57,10 @@ SceneModel SceneModel::build(const SceneConfig& config) {
       for (size_t i = 0; i < pin.vertices.size(); ++i) {
         const int v = pin.vertices[i];
         if (v >= mesh.num_vertices()) {
-          throw SceneError(fmt::format("{}: garment '{}' pin set '{}': vertex {} out of range ({} "
-                                       "vertices in {})",
-                                       config.path, gc.name, pc.name, v, mesh.num_vertices(),
-                                       gc.mesh));
+          throw SceneError(
+              fmt::format("{}: garment '{}' pin set '{}': vertex {} out of range ({} "
+                          "vertices in {})",
+                          config.path, gc.name, pc.name, v, mesh.num_vertices(), gc.mesh));
         }
         pin.local.row(static_cast<Eigen::Index>(i)) =
             (inv * Vec3(mesh.vertices.row(v).transpose())).transpose();
@@ -137,8 +138,9 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   const bool has_body = model_.body_faces.rows() > 0;
   if (has_body) {
     if (next.body.rows() != model_.body_rest.rows() || state.body.body.rows() != next.body.rows()) {
-      throw Error(fmt::format("Simulator::step: body frame has {} vertices, the scene's body has {}",
-                              next.body.rows(), model_.body_rest.rows()));
+      throw Error(
+          fmt::format("Simulator::step: body frame has {} vertices, the scene's body has {}",
+                      next.body.rows(), model_.body_rest.rows()));
     }
     if (!bvh_built_) {
       bvh_curr_ = TriangleBVH(state.body.body, model_.body_faces);

@@ -8,8 +8,7 @@ namespace {
 
 using testing::TempDir;
 
-const char* kSquareObj =
-    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+const char* kSquareObj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
 
 std::string expect_scene_error(const std::string& path) {
   try {
@@ -27,13 +26,14 @@ TEST(SceneConfig, ReadsEveryKeyAndResolvesPaths) {
   dir.write("garments/square.yaml",
             "name: square\nmesh: square.obj\nmaterial: {mu: 30000}\n"
             "pins:\n  - {name: corner, frame: gripper, vertices: [0, 3]}\n");
-  const auto scene = dir.write("scenes/s.yaml",
-                               "name: test\n"
-                               "dt: 0.02\n"
-                               "frames:\n  - {name: gripper, rest_pose: {xyz: [1, 2, 3], rpy: [0, 0, 1.5707963267948966]}}\n"
-                               "garments:\n  - file: ../garments/square.yaml\n    material: {bending: 1e-6}\n"
-                               "physics: {collision_weight: 1000}\n"
-                               "solver: {type: newton, max_iterations: 7}\n");
+  const auto scene = dir.write(
+      "scenes/s.yaml",
+      "name: test\n"
+      "dt: 0.02\n"
+      "frames:\n  - {name: gripper, rest_pose: {xyz: [1, 2, 3], rpy: [0, 0, 1.5707963267948966]}}\n"
+      "garments:\n  - file: ../garments/square.yaml\n    material: {bending: 1e-6}\n"
+      "physics: {collision_weight: 1000}\n"
+      "solver: {type: newton, max_iterations: 7}\n");
   const SceneConfig cfg = SceneConfig::load(scene);
   EXPECT_EQ(cfg.name, "test");
   EXPECT_DOUBLE_EQ(cfg.dt, 0.02);
@@ -88,17 +88,12 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
   EXPECT_NE(expect_scene_error(dir.file("nope.yaml")).find("file not found"), std::string::npos);
 }
 
-TEST(ResolveUri, PackageFileRelativeAndAbsolute) {
+TEST(SceneConfig, FindsThePackageRoot) {
   TempDir dir;
   dir.write("pkg/package.xml", "<package/>");
-  const std::map<std::string, std::string> packages = {{"mine", dir.file("pkg")}};
-  EXPECT_EQ(resolve_uri("package://mine/meshes/a.stl", "/x", packages), dir.file("pkg/meshes/a.stl"));
-  EXPECT_EQ(resolve_uri("file:///abs/b.stl", "/x"), "/abs/b.stl");
-  EXPECT_EQ(resolve_uri("c.stl", "/base/dir"), "/base/dir/c.stl");
-  EXPECT_EQ(resolve_uri("../c.stl", "/base/dir"), "/base/c.stl");
-  EXPECT_EQ(resolve_uri("/abs/d.stl", "/base"), "/abs/d.stl");
-  EXPECT_THROW(resolve_uri("package://absent_pkg_xyz/a.stl", "/x"), Error);
+  dir.write("pkg/meshes/a.stl", "");
   EXPECT_EQ(find_package_root(dir.file("pkg/meshes/a.stl")), dir.file("pkg"));
+  EXPECT_EQ(find_package_root(dir.file("pkg")), dir.file("pkg"));
 }
 
 }  // namespace

@@ -22,14 +22,14 @@ class SceneError : public Error {
 /// corner in a gripper). The offsets are taken in the scene's rest configuration.
 struct PinSetConfig {
   std::string name;
-  std::string frame;         ///< a body link name or one of SceneConfig::frames
+  std::string frame;  ///< a body link name or one of SceneConfig::frames
   std::vector<int> vertices;
 };
 
 struct GarmentConfig {
   std::string name;
-  std::string mesh;          ///< absolute path of the rest mesh (world frame, body at rest)
-  double mesh_scale = 1.0;   ///< file units -> metres
+  std::string mesh;         ///< absolute path of the rest mesh (world frame, body at rest)
+  double mesh_scale = 1.0;  ///< file units -> metres
   Material material;
   std::vector<PinSetConfig> pins;
 };
@@ -37,14 +37,14 @@ struct GarmentConfig {
 struct BodyConfig {
   /// "urdf" (URDF + joint motion), "mesh_sequence" (posed meshes), or "none".
   std::string type = "urdf";
-  std::string urdf;                   ///< absolute path
+  std::string urdf;  ///< absolute path
   bool prefer_collision = true;
-  std::string motion;                 ///< absolute path of the body-motion bag
+  std::string motion;  ///< absolute path of the body-motion bag
   std::string joint_states_topic = "/joint_states";
   std::string world_frame = "world";
-  std::string root_frame;             ///< URDF root link; its pose is world -> root_frame on /tf
+  std::string root_frame;  ///< URDF root link; its pose is world -> root_frame on /tf
   Isometry rest_root = Isometry::Identity();  ///< root pose of the rest configuration
-  std::string mesh_pattern;           ///< mesh_sequence: printf pattern of files
+  std::string mesh_pattern;                   ///< mesh_sequence: printf pattern of files
   double mesh_fps = 30.0;
 };
 
@@ -56,15 +56,15 @@ struct ExternalFrameConfig {
 
 struct SceneConfig {
   std::string name;
-  std::string path;                   ///< the YAML file this was read from
-  std::string package_root;           ///< folder of the hood_cloth package.xml, for package://
-  double dt = 1.0 / 30.0;             ///< s, one simulation step per body frame
+  std::string path;          ///< the YAML file this was read from
+  std::string package_root;  ///< folder of the hood_cloth package.xml, for package://
+  double dt = 1.0 / 30.0;    ///< s, one simulation step per body frame
   BodyConfig body;
   std::vector<GarmentConfig> garments;
   std::vector<ExternalFrameConfig> frames;
-  std::string frames_motion;          ///< absolute path of a bag with /tf for `frames` ("" none)
+  std::string frames_motion;  ///< absolute path of a bag with /tf for `frames` ("" none)
   PhysicsParams physics;
-  std::string solver = "newton";      ///< "newton" (the reference) or "network"
+  std::string solver = "newton";  ///< "newton" (the reference) or "network"
   NewtonOptions newton;
 
   /// Reads and validates a scene file. Relative paths resolve against the file's folder,
@@ -74,11 +74,6 @@ struct SceneConfig {
   /// Throws SceneError naming the file and the bad value.
   void validate() const;
 };
-
-/// Resolves `uri` (package://NAME/rel, file:///abs, absolute, or relative to `base_dir`) to a
-/// path. package:// resolves NAME through `package_paths`, then ROS_PACKAGE_PATH. Throws Error.
-std::string resolve_uri(const std::string& uri, const std::string& base_dir,
-                        const std::map<std::string, std::string>& package_paths = {});
 
 /// Walks up from `path` to the first folder holding a package.xml; "" when none.
 std::string find_package_root(const std::string& path);

@@ -19,9 +19,9 @@ namespace hood_cloth {
 /// A pin set resolved against the scene: the frame it follows and the vertices' offsets in it.
 struct PinSet {
   std::string name;
-  int frame = -1;              ///< index into SceneModel::frame_names
+  int frame = -1;  ///< index into SceneModel::frame_names
   std::vector<int> vertices;
-  Points local;                ///< vertices.size() x 3, positions in the frame at rest (m)
+  Points local;  ///< vertices.size() x 3, positions in the frame at rest (m)
 };
 
 struct GarmentModel {
@@ -33,10 +33,10 @@ struct GarmentModel {
 /// Everything about a scene that does not change during a run.
 struct SceneModel {
   SceneConfig config;
-  std::optional<BodyModel> body;      ///< URDF bodies only
+  std::optional<BodyModel> body;                  ///< URDF bodies only
   std::optional<BodyMeshSequence> body_sequence;  ///< mesh-sequence bodies only
-  Triangles body_faces;               ///< faces of the body mesh (URDF or mesh sequence)
-  Points body_rest;                   ///< the body in the rest configuration (world, m)
+  Triangles body_faces;  ///< faces of the body mesh (URDF or mesh sequence)
+  Points body_rest;      ///< the body in the rest configuration (world, m)
   std::vector<GarmentModel> garments;
   /// Frames pins may follow: first the body links (same order as body->link_names()), then the
   /// scene's external frames.
@@ -51,9 +51,9 @@ struct SceneModel {
 
 /// The body and pin frames at one instant (world frame).
 struct BodyFrame {
-  double time = 0;                    ///< s (the input stamp)
-  Points body;                        ///< posed body vertices, m; empty when the scene has none
-  std::vector<Isometry> frames;       ///< one per SceneModel::frame_names
+  double time = 0;               ///< s (the input stamp)
+  Points body;                   ///< posed body vertices, m; empty when the scene has none
+  std::vector<Isometry> frames;  ///< one per SceneModel::frame_names
 };
 
 /// Builds the rest configuration's BodyFrame (body at rest, frames at their rest poses).
@@ -74,9 +74,9 @@ struct GarmentStepReport {
 /// What changes during a run.
 struct SceneState {
   double time = 0;
-  int frame = 0;                      ///< steps taken
-  BodyFrame body;                     ///< the current body frame
-  std::vector<Points> x_prev, x_curr; ///< per garment, m
+  int frame = 0;                       ///< steps taken
+  BodyFrame body;                      ///< the current body frame
+  std::vector<Points> x_prev, x_curr;  ///< per garment, m
   std::vector<GarmentStepReport> last_reports;
 };
 
