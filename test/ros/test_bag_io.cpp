@@ -60,7 +60,8 @@ TEST(BagIo, JointMotionErrorsNameTheBag) {
     return std::string("no error");
   };
   auto m = message([&] {
-    read_joint_motion_bag(path, "/joint_states", {"a", "c"}, "world", "pelvis", Isometry::Identity());
+    read_joint_motion_bag(path, "/joint_states", {"a", "c"}, "world", "pelvis",
+                          Isometry::Identity());
   });
   EXPECT_NE(m.find(path), std::string::npos);
   EXPECT_NE(m.find("lacks joint 'c'"), std::string::npos) << m;
@@ -73,7 +74,8 @@ TEST(BagIo, JointMotionErrorsNameTheBag) {
   });
   EXPECT_NE(m.find("bag not found"), std::string::npos) << m;
   const auto junk = dir.write("junk.bag", "this is not a bag");
-  m = message([&] { read_joint_motion_bag(junk, "/j", {"a"}, "world", "p", Isometry::Identity()); });
+  m = message(
+      [&] { read_joint_motion_bag(junk, "/j", {"a"}, "world", "p", Isometry::Identity()); });
   EXPECT_NE(m.find("not a readable bag"), std::string::npos) << m;
 
   // Stamps going backwards and NaN positions.
@@ -88,7 +90,9 @@ TEST(BagIo, JointMotionErrorsNameTheBag) {
     js.header.stamp = ros::Time(1.0);
     bag.write("/joint_states", ros::Time(2.5), js);
   }
-  m = message([&] { read_joint_motion_bag(bad, "/joint_states", {"a"}, "world", "p", Isometry::Identity()); });
+  m = message([&] {
+    read_joint_motion_bag(bad, "/joint_states", {"a"}, "world", "p", Isometry::Identity());
+  });
   EXPECT_NE(m.find("stamps do not increase"), std::string::npos) << m;
   const auto nan = dir.file("nan.bag");
   {
@@ -99,7 +103,9 @@ TEST(BagIo, JointMotionErrorsNameTheBag) {
     js.header.stamp = ros::Time(2.0);
     bag.write("/joint_states", js.header.stamp, js);
   }
-  m = message([&] { read_joint_motion_bag(nan, "/joint_states", {"a"}, "world", "p", Isometry::Identity()); });
+  m = message([&] {
+    read_joint_motion_bag(nan, "/joint_states", {"a"}, "world", "p", Isometry::Identity());
+  });
   EXPECT_NE(m.find("joint 'a' is not finite"), std::string::npos) << m;
 }
 

@@ -12,13 +12,13 @@ namespace hood_cloth {
 /// This is what a body-motion bag (sensor_msgs/JointState + /tf) holds, in core form.
 struct JointMotion {
   std::string name;
-  bool held_out = false;                 ///< part of the evaluation set, never trained on
-  double rate_hz = 30.0;                 ///< nominal rate of `times`
-  double start_stamp = 0.0;              ///< absolute time (s, e.g. ROS time) of times == 0
-  std::vector<std::string> joint_names;  ///< names of the columns of each positions entry
-  std::vector<double> times;             ///< s from the motion's start, strictly increasing
+  bool held_out = false;                   ///< part of the evaluation set, never trained on
+  double rate_hz = 30.0;                   ///< nominal rate of `times`
+  double start_stamp = 0.0;                ///< absolute time (s, e.g. ROS time) of times == 0
+  std::vector<std::string> joint_names;    ///< names of the columns of each positions entry
+  std::vector<double> times;               ///< s from the motion's start, strictly increasing
   std::vector<Eigen::VectorXd> positions;  ///< one per time, rad or m, in joint_names order
-  std::vector<Isometry> root_poses;      ///< one per time: world -> root link
+  std::vector<Isometry> root_poses;        ///< one per time: world -> root link
 
   int num_frames() const { return static_cast<int>(times.size()); }
   /// Throws Error naming the motion on size mismatches, non-increasing times or non-finite values.
@@ -29,10 +29,10 @@ struct JointMotion {
 struct FrameMotion {
   std::string name;
   double rate_hz = 30.0;
-  double start_stamp = 0.0;                   ///< absolute time (s) of times == 0
+  double start_stamp = 0.0;  ///< absolute time (s) of times == 0
   std::vector<std::string> frame_names;
-  std::vector<double> times;                  ///< s, strictly increasing
-  std::vector<std::vector<Isometry>> poses;   ///< poses[frame_index][time_index]: world -> frame
+  std::vector<double> times;                 ///< s, strictly increasing
+  std::vector<std::vector<Isometry>> poses;  ///< poses[frame_index][time_index]: world -> frame
 
   int num_frames() const { return static_cast<int>(times.size()); }
   /// Throws Error naming the motion on size mismatches, non-increasing times or non-finite values.

@@ -1,16 +1,26 @@
 // The exact implicit reference: Newton's method on the incremental potential.
 #pragma once
 
+#include <memory>
+#include <string>
+
 #include "hood_cloth/physics/potential.h"
 
 namespace hood_cloth {
 
 struct NewtonOptions {
   int max_iterations = 50;
-  double relative_tolerance = 1e-6;  ///< stop when |g| <= tol * |g_0| (free DOFs only)
-  double absolute_tolerance = 1e-10; ///< or |g| <= this (J/m)
-  int max_line_search = 30;          ///< backtracking halvings
+  double relative_tolerance = 1e-6;   ///< stop when |g| <= tol * |g_0| (free DOFs only)
+  double absolute_tolerance = 1e-10;  ///< or |g| <= this (J/m)
+  int max_line_search = 30;           ///< backtracking halvings
   double armijo = 1e-4;
+  /// Try the exact Hessian first and use it whenever its factorization shows it positive definite
+  /// (quadratic convergence near the optimum); otherwise, and always when false, use the
+  /// element-wise PSD-projected one, whose convergence is only linear where the true Hessian of
+  /// an element is indefinite (compressed or bent cloth).
+  bool exact_hessian_first = true;
+  /// Throws PhysicsError naming `where` when a value is out of range (counts < 1, tolerances
+  /// negative or non-finite, armijo outside (0, 1)).
   void validate(const std::string& where) const;
 };
 
@@ -18,22 +28,41 @@ struct NewtonReport {
   int iterations = 0;
   double initial_gradient_norm = 0, gradient_norm = 0;  ///< J/m, free DOFs
   bool converged = false;
-  EnergyTerms energy;        ///< at the returned x
-  double seconds = 0;        ///< wall time of solve()
+  EnergyTerms energy;            ///< at the returned x
+  double seconds = 0;            ///< wall time of solve()
+  int line_search_failures = 0;  ///< iterations whose line search found no decrease (then stop)
+  int projected_iterations = 0;  ///< iterations that used the PSD-projected Hessian
+  int hessian_shifts = 0;        ///< factorizations that needed a diagonal shift
 };
 
-/// Minimises potential over the free (non-pinned) vertices. `x` holds the initial guess on entry
-/// (pinned rows are overwritten by their targets) and the solution on exit. The solver keeps its
-/// buffers between calls; one instance per garment.
+/// Minimises the incremental potential over the free (non-pinned) vertices: Newton directions
+/// from the exact Hessian where it is positive definite, else from the element-wise
+/// PSD-projected one (sparse LDL^T, pattern analysed once per garment, refactorized every
+/// iteration, diagonal shift on failure), backtracking Armijo line search on the full potential.
+/// One instance per garment; it keeps its buffers between calls.
 class NewtonSolver {
  public:
+  /// Throws PhysicsError when `options` are invalid.
   explicit NewtonSolver(NewtonOptions options = {});
+  ~NewtonSolver();
+  NewtonSolver(NewtonSolver&&) noexcept;
+  NewtonSolver& operator=(NewtonSolver&&) noexcept;
+  NewtonSolver(const NewtonSolver&) = delete;
+  NewtonSolver& operator=(const NewtonSolver&) = delete;
+
+  /// `potential` must have been prepared with `inputs` (checked: same x_curr, x_prev, dt).
+  /// `x` (N x 3, m) holds the initial guess on entry (pinned rows are overwritten by their
+  /// targets; typically x_t + (x_t - x_{t-1})) and the solution on exit. Throws PhysicsError on
+  /// an unprepared potential, mismatched inputs, a wrongly sized or non-finite `x`, or options
+  /// made invalid through mutable_options().
   NewtonReport solve(const IncrementalPotential& potential, const StepInputs& inputs, Points& x);
   const NewtonOptions& options() const { return options_; }
   NewtonOptions& mutable_options() { return options_; }
 
  private:
+  struct Workspace;
   NewtonOptions options_;
+  std::unique_ptr<Workspace> work_;
 };
 
 }  // namespace hood_cloth

@@ -1,0 +1,217 @@
+#include "hood_cloth/physics/newton.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace hood_cloth {
+
+void NewtonOptions::validate(const std::string& where) const {
+  if (max_iterations < 1) {
+    throw PhysicsError(
+        fmt::format("{}: max_iterations must be >= 1, got {}", where, max_iterations));
+  }
+  if (max_line_search < 1) {
+    throw PhysicsError(
+        fmt::format("{}: max_line_search must be >= 1, got {}", where, max_line_search));
+  }
+  if (!std::isfinite(relative_tolerance) || relative_tolerance < 0.0) {
+    throw PhysicsError(fmt::format("{}: relative_tolerance must be finite and >= 0, got {}", where,
+                                   relative_tolerance));
+  }
+  if (!std::isfinite(absolute_tolerance) || absolute_tolerance < 0.0) {
+    throw PhysicsError(fmt::format("{}: absolute_tolerance must be finite and >= 0 J/m, got {}",
+                                   where, absolute_tolerance));
+  }
+  if (!(armijo > 0.0 && armijo < 1.0)) {
+    throw PhysicsError(fmt::format("{}: armijo must be in (0, 1), got {}", where, armijo));
+  }
+}
+
+struct NewtonSolver::Workspace {
+  // The garment the pattern and the symbolic factorization belong to.
+  const ClothModel* cloth = nullptr;
+  int num_vertices = -1, num_faces = -1;
+  size_t num_hinges = 0;
+  std::vector<int> pinned;
+
+  FreeHessianPattern pattern;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt;
+  Eigen::VectorXd grad, grad_free, step, trial_grad, trial_grad_free;
+  Points trial;
+
+  bool matches(const ClothModel& c) const {
+    return cloth == &c && num_vertices == c.num_vertices() && num_faces == c.num_faces() &&
+           num_hinges == c.hinges.size() && pinned == c.pinned;
+  }
+  void bind(const ClothModel& c) {
+    cloth = &c;
+    num_vertices = c.num_vertices();
+    num_faces = c.num_faces();
+    num_hinges = c.hinges.size();
+    pinned = c.pinned;
+    pattern = FreeHessianPattern::build(c);
+    ldlt.analyzePattern(pattern.lower);  // once per garment: the pattern never changes
+    const Eigen::Index dofs = 3 * pattern.num_free;
+    grad_free.resize(dofs);
+    step.resize(dofs);
+    trial_grad_free.resize(dofs);
+  }
+  // Free-DOF part of a full 3N gradient.
+  void gather(const Eigen::VectorXd& full, Eigen::VectorXd& free) const {
+    for (size_t v = 0; v < pattern.free_index.size(); ++v) {
+      const int r = pattern.free_index[v];
+      if (r >= 0) free.segment<3>(3 * r) = full.segment<3>(3 * static_cast<Eigen::Index>(v));
+    }
+  }
+};
+
+NewtonSolver::NewtonSolver(NewtonOptions options)
+    : options_(options), work_(std::make_unique<Workspace>()) {
+  options_.validate("NewtonSolver");
+}
+
+NewtonSolver::~NewtonSolver() = default;
+NewtonSolver::NewtonSolver(NewtonSolver&&) noexcept = default;
+NewtonSolver& NewtonSolver::operator=(NewtonSolver&&) noexcept = default;
+
+NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const StepInputs& inputs,
+                                 Points& x) {
+  constexpr const char* kWhere = "NewtonSolver::solve";
+  const auto start = std::chrono::steady_clock::now();
+  options_.validate(kWhere);
+  const StepInputs& prepared = potential.inputs();
+  if (!potential.prepared() || prepared.x_curr != inputs.x_curr ||
+      prepared.x_prev != inputs.x_prev || prepared.dt != inputs.dt ||
+      prepared.pin_targets != inputs.pin_targets || prepared.body.at_t != inputs.body.at_t ||
+      prepared.body.at_next != inputs.body.at_next) {
+    throw PhysicsError(fmt::format(
+        "{}: the potential was not prepared with these inputs; call prepare(inputs) first",
+        kWhere));
+  }
+  const ClothModel& cloth = potential.cloth();
+  if (x.rows() != cloth.num_vertices()) {
+    throw PhysicsError(
+        fmt::format("{}: x has {} rows, expected {}", kWhere, x.rows(), cloth.num_vertices()));
+  }
+  potential.apply_pins(x);
+  if (!x.allFinite()) {
+    throw PhysicsError(fmt::format("{}: the initial guess x is not finite", kWhere));
+  }
+
+  if (!work_) work_ = std::make_unique<Workspace>();  // a moved-from solver
+  Workspace& w = *work_;
+  if (!w.matches(cloth)) w.bind(cloth);
+  FreeHessianPattern& pattern = w.pattern;
+  const int n = cloth.num_vertices();
+
+  NewtonReport report;
+  double f = potential.gradient(x, w.grad);
+  w.gather(w.grad, w.grad_free);
+  double gnorm = w.grad_free.norm();
+  report.initial_gradient_norm = gnorm;
+  const double tolerance =
+      std::max(options_.absolute_tolerance, options_.relative_tolerance * gnorm);
+  // Rounding level of the energy sum: close to the optimum the decrease of a good step can fall
+  // below it, and there a step that lowers |g| is accepted instead.
+  EnergyTerms terms;
+  potential.value(x, &terms);
+  double magnitude = 0.0;
+  for (int t = 0; t < IncrementalPotential::kNumTerms; ++t) magnitude += std::abs(terms[t]);
+  const double noise = 1e-13 * magnitude;
+
+  for (;;) {
+    if (gnorm <= tolerance) {
+      report.converged = true;
+      break;
+    }
+    if (report.iterations >= options_.max_iterations) break;
+
+    // Newton direction. The exact Hessian when positive definite (all D > 0 in L D L^T, by
+    // Sylvester's law of inertia); else the PSD-projected one, which inertia makes positive
+    // definite for every free vertex, so the shift is only a safeguard (rounding, extreme
+    // parameters).
+    bool factored = false;
+    if (options_.exact_hessian_first) {
+      potential.assemble_free_hessian(x, pattern, /*project_psd=*/false);
+      w.ldlt.factorize(pattern.lower);
+      factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+    }
+    if (!factored) {
+      ++report.projected_iterations;
+      potential.assemble_free_hessian(x, pattern, /*project_psd=*/true);
+      w.ldlt.factorize(pattern.lower);
+      factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+    }
+    if (!factored) {
+      double max_diag = 0.0;
+      for (int s : pattern.diagonal_slots) {
+        max_diag = std::max(max_diag, std::abs(pattern.lower.valuePtr()[s]));
+      }
+      double shift = std::max(1e-12 * max_diag, 1e-300), applied = 0.0;
+      for (int attempt = 0; attempt < 40 && !factored; ++attempt, shift *= 10.0) {
+        for (int s : pattern.diagonal_slots) pattern.lower.valuePtr()[s] += shift - applied;
+        applied = shift;
+        w.ldlt.factorize(pattern.lower);
+        factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+      }
+      ++report.hessian_shifts;
+    }
+    double slope = 0.0;
+    if (factored) {
+      w.step = w.ldlt.solve(w.grad_free);
+      w.step = -w.step;
+      slope = w.grad_free.dot(w.step);
+    }
+    if (!factored || !w.step.allFinite() || !(slope < 0.0)) {
+      w.step = -w.grad_free;  // steepest descent as the last resort
+      slope = -gnorm * gnorm;
+    }
+
+    // Backtracking line search (Armijo) on the full potential.
+    double alpha = 1.0, f_trial = f;
+    bool accepted = false, have_trial_grad = false;
+    for (int ls = 0; ls < options_.max_line_search && !accepted; ++ls, alpha *= 0.5) {
+      w.trial = x;
+      for (int v = 0; v < n; ++v) {
+        const int r = pattern.free_index[v];
+        if (r >= 0) w.trial.row(v) += alpha * w.step.segment<3>(3 * r).transpose();
+      }
+      f_trial = potential.value(w.trial);
+      if (!std::isfinite(f_trial)) continue;
+      if (f_trial <= f + options_.armijo * alpha * slope) {
+        accepted = true;
+      } else if (-alpha * slope <= noise && f_trial <= f + noise) {
+        potential.gradient(w.trial, w.trial_grad);
+        w.gather(w.trial_grad, w.trial_grad_free);
+        if (w.trial_grad_free.norm() < gnorm) accepted = have_trial_grad = true;
+      }
+    }
+    if (!accepted) {
+      ++report.line_search_failures;
+      break;
+    }
+    x.swap(w.trial);
+    ++report.iterations;
+    if (have_trial_grad) {
+      w.grad.swap(w.trial_grad);
+      w.grad_free.swap(w.trial_grad_free);
+      f = f_trial;
+    } else {
+      f = potential.gradient(x, w.grad);
+      w.gather(w.grad, w.grad_free);
+    }
+    gnorm = w.grad_free.norm();
+  }
+
+  report.gradient_norm = gnorm;
+  potential.value(x, &report.energy);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace hood_cloth
