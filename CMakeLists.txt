@@ -17,7 +17,7 @@ endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp roslib rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs tf2_eigen
-  message_generation nodelet pluginlib diagnostic_updater dynamic_reconfigure)
+  message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
@@ -30,15 +30,13 @@ find_package(PNG REQUIRED)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); only hood_cloth_train links it
 
 add_message_files(FILES GarmentMesh.msg BodyMesh.msg)
-add_service_files(FILES AttachPins.srv DetachPins.srv Reset.srv SetMaterial.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-generate_dynamic_reconfigure_options(cfg/Cloth.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES hood_cloth_core hood_cloth_ros
   CATKIN_DEPENDS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
-                 tf2_msgs message_runtime nodelet diagnostic_updater dynamic_reconfigure)
+                 tf2_msgs message_runtime)
 
 # Warnings are errors on our own code only; third-party headers come in as SYSTEM includes.
 set(HOOD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
@@ -108,22 +106,6 @@ foreach(src ${tool_sources})
   endif()
 endforeach()
 
-# ---- the live node: cloth_node, and the same class as a nodelet (nodelet_plugins.xml) ----
-hood_executable(cloth_node src/nodes/cloth_node.cpp hood_cloth_ros hood_cloth_core)
-add_library(hood_cloth_nodelet SHARED src/nodes/cloth_nodelet.cpp)
-target_compile_options(hood_cloth_nodelet PRIVATE ${HOOD_WARNINGS})
-target_link_libraries(hood_cloth_nodelet PRIVATE hood_cloth_ros hood_cloth_core)
-# Debian's nodelet finds plugins through ROS 2 pluginlib's ament index: register the package and
-# its plugin description in the devel space; an environment hook puts that on AMENT_PREFIX_PATH.
-set(HOOD_AMENT_INDEX ${CATKIN_DEVEL_PREFIX}/share/ament_index/resource_index)
-file(WRITE ${HOOD_AMENT_INDEX}/packages/${PROJECT_NAME} "")
-file(WRITE ${HOOD_AMENT_INDEX}/nodelet__pluginlib__plugin/${PROJECT_NAME}
-     "share/${PROJECT_NAME}/nodelet_plugins.xml")
-foreach(file nodelet_plugins.xml package.xml)  # pluginlib reads the package name beside the xml
-  configure_file(${file} ${CATKIN_DEVEL_PREFIX}/share/${PROJECT_NAME}/${file} COPYONLY)
-endforeach()
-catkin_add_env_hooks(50.hood_cloth_ament SHELLS sh DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/env-hooks)
-
 # ---- tests: one gtest binary per folder of test/, mirroring src/ ----
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
@@ -152,12 +134,4 @@ if(CATKIN_ENABLE_TESTING)
                     test/rostest/test_fk_vs_rsp.cpp)
   target_compile_options(test_fk_vs_rsp PRIVATE ${HOOD_WARNINGS})
   target_link_libraries(test_fk_vs_rsp hood_cloth_ros hood_cloth_core)
-  # cloth_node: one gtest client against the node and against the nodelet; hztest on its rate.
-  add_rostest_gtest(test_cloth_node test/rostest/cloth_node.test test/rostest/test_cloth_node.cpp)
-  target_compile_options(test_cloth_node PRIVATE ${HOOD_WARNINGS})
-  target_compile_definitions(test_cloth_node PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(test_cloth_node hood_cloth_ros hood_cloth_core)
-  add_dependencies(test_cloth_node cloth_node hood_cloth_nodelet)
-  add_rostest(test/rostest/cloth_nodelet.test DEPENDENCIES test_cloth_node)
-  add_rostest(test/rostest/cloth_node_hz.test DEPENDENCIES cloth_node)
 endif()
