@@ -83,7 +83,7 @@ hood_concern_library(ros DEPS hood_cloth_core ${catkin_LIBRARIES}
 if(TARGET hood_cloth_ros)
   get_target_property(ros_type hood_cloth_ros TYPE)
   if(NOT ros_type STREQUAL "INTERFACE_LIBRARY")
-    add_dependencies(hood_cloth_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+    add_dependencies(hood_cloth_ros ${PROJECT_NAME}_generate_messages_cpp)
   endif()
 endif()
 
