@@ -37,7 +37,8 @@ void load_tf(rosbag::Bag& bag, const std::string& path, tf2::BufferCore& buffer,
   rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{"/tf", "/tf_static"}));
   for (const auto& m : view) {
     auto tf = m.instantiate<tf2_msgs::TFMessage>();
-    if (!tf) throw BagError(fmt::format("{}: {} does not hold tf2_msgs/TFMessage", path, m.getTopic()));
+    if (!tf)
+      throw BagError(fmt::format("{}: {} does not hold tf2_msgs/TFMessage", path, m.getTopic()));
     const bool is_static = m.getTopic() == "/tf_static";
     for (const auto& t : tf->transforms) {
       const auto& r = t.transform.rotation;
@@ -99,9 +100,11 @@ JointMotion read_joint_motion_bag(const std::string& path, const std::string& jo
     for (const auto& m : view) {
       auto js = m.instantiate<sensor_msgs::JointState>();
       if (!js) {
-        throw BagError(fmt::format("{}: {} does not hold sensor_msgs/JointState", path, joint_topic));
+        throw BagError(
+            fmt::format("{}: {} does not hold sensor_msgs/JointState", path, joint_topic));
       }
-      const double stamp = js->header.stamp.isZero() ? m.getTime().toSec() : js->header.stamp.toSec();
+      const double stamp =
+          js->header.stamp.isZero() ? m.getTime().toSec() : js->header.stamp.toSec();
       if (js->position.size() != js->name.size()) {
         throw BagError(fmt::format("{}: JointState at {:.6f} s has {} names but {} positions", path,
                                    stamp, js->name.size(), js->position.size()));
@@ -121,8 +124,9 @@ JointMotion read_joint_motion_bag(const std::string& path, const std::string& jo
         q[static_cast<Eigen::Index>(j)] = v;
       }
       if (!stamps.empty() && !(stamp > stamps.back())) {
-        throw BagError(fmt::format("{}: JointState stamps do not increase ({:.6f} s after {:.6f} s)",
-                                   path, stamp, stamps.back()));
+        throw BagError(
+            fmt::format("{}: JointState stamps do not increase ({:.6f} s after {:.6f} s)", path,
+                        stamp, stamps.back()));
       }
       stamps.push_back(stamp);
       motion.positions.push_back(q);
@@ -130,12 +134,13 @@ JointMotion read_joint_motion_bag(const std::string& path, const std::string& jo
   }
   tf2::BufferCore buffer(ros::Duration(1e6));
   load_tf(bag, path, buffer, nullptr);
-  const bool has_root = !root_frame.empty() && buffer._frameExists(root_frame) &&
-                        buffer._frameExists(world_frame);
+  const bool has_root =
+      !root_frame.empty() && buffer._frameExists(root_frame) && buffer._frameExists(world_frame);
   motion.start_stamp = stamps.front();
   for (double s : stamps) {
     motion.times.push_back(s - stamps.front());
-    motion.root_poses.push_back(has_root ? lookup(buffer, path, world_frame, root_frame, s) : rest_root);
+    motion.root_poses.push_back(has_root ? lookup(buffer, path, world_frame, root_frame, s)
+                                         : rest_root);
   }
   if (stamps.size() > 1) motion.rate_hz = (stamps.size() - 1) / (stamps.back() - stamps.front());
   motion.validate();
@@ -158,15 +163,18 @@ FrameMotion read_frame_motion_bag(const std::string& path, const std::string& wo
     if (t.child_frame_id == frames.front()) stamp_set.insert(t.header.stamp.toSec());
   }
   for (const auto& f : frames) {
-    if (!buffer._frameExists(f)) throw BagError(fmt::format("{}: frame '{}' is not on /tf", path, f));
+    if (!buffer._frameExists(f))
+      throw BagError(fmt::format("{}: frame '{}' is not on /tf", path, f));
   }
-  if (stamp_set.empty()) throw BagError(fmt::format("{}: frame '{}' has no transforms", path, frames.front()));
+  if (stamp_set.empty())
+    throw BagError(fmt::format("{}: frame '{}' has no transforms", path, frames.front()));
   const std::vector<double> stamps(stamp_set.begin(), stamp_set.end());
   motion.start_stamp = stamps.front();
   for (double s : stamps) motion.times.push_back(s - stamps.front());
   motion.poses.resize(frames.size());
   for (size_t f = 0; f < frames.size(); ++f) {
-    for (double s : stamps) motion.poses[f].push_back(lookup(buffer, path, world_frame, frames[f], s));
+    for (double s : stamps)
+      motion.poses[f].push_back(lookup(buffer, path, world_frame, frames[f], s));
   }
   if (stamps.size() > 1) motion.rate_hz = (stamps.size() - 1) / (stamps.back() - stamps.front());
   motion.validate();
@@ -188,7 +196,8 @@ void write_joint_motion_bag(const std::string& path, const JointMotion& motion,
     js.position.assign(q.data(), q.data() + q.size());
     bag.write(joint_topic, js.header.stamp, js);
     tf2_msgs::TFMessage tf;
-    tf.transforms.push_back(to_msg(motion.root_poses[static_cast<size_t>(i)], world_frame, root_frame, stamp));
+    tf.transforms.push_back(
+        to_msg(motion.root_poses[static_cast<size_t>(i)], world_frame, root_frame, stamp));
     bag.write("/tf", js.header.stamp, tf);
   }
   bag.close();
@@ -203,8 +212,8 @@ void write_frame_motion_bag(const std::string& path, const FrameMotion& motion,
     const double stamp = motion.start_stamp + motion.times[static_cast<size_t>(i)];
     tf2_msgs::TFMessage tf;
     for (size_t f = 0; f < motion.frame_names.size(); ++f) {
-      tf.transforms.push_back(
-          to_msg(motion.poses[f][static_cast<size_t>(i)], world_frame, motion.frame_names[f], stamp));
+      tf.transforms.push_back(to_msg(motion.poses[f][static_cast<size_t>(i)], world_frame,
+                                     motion.frame_names[f], stamp));
     }
     bag.write("/tf", ros::Time(stamp), tf);
   }
@@ -288,11 +297,13 @@ std::vector<GarmentBagFrame> read_garment_bag(const std::string& path) {
     f.garment = g->garment_name;
     f.vertices.resize(static_cast<Eigen::Index>(g->vertices.size()), 3);
     for (size_t i = 0; i < g->vertices.size(); ++i) {
-      f.vertices.row(static_cast<Eigen::Index>(i)) << g->vertices[i].x, g->vertices[i].y, g->vertices[i].z;
+      f.vertices.row(static_cast<Eigen::Index>(i)) << g->vertices[i].x, g->vertices[i].y,
+          g->vertices[i].z;
     }
     if (g->triangles.size() % 3 != 0) {
-      throw BagError(fmt::format("{}: garment '{}' at {:.6f} s: {} triangle indices, not a multiple of 3",
-                                 path, f.garment, f.stamp, g->triangles.size()));
+      throw BagError(
+          fmt::format("{}: garment '{}' at {:.6f} s: {} triangle indices, not a multiple of 3",
+                      path, f.garment, f.stamp, g->triangles.size()));
     }
     f.faces.resize(static_cast<Eigen::Index>(g->triangles.size() / 3), 3);
     for (size_t i = 0; i < g->triangles.size(); ++i) {

@@ -26,7 +26,8 @@ void print_progress(int done, int total, double elapsed) {
   const double eta = rate > 0 ? (total - done) / rate : 0.0;
   std::fprintf(stderr, "\r[%s%s] %d/%d frames  %.1f frames/s  ETA %.0f s ",
                std::string(static_cast<size_t>(filled), '=').c_str(),
-               std::string(static_cast<size_t>(width - filled), ' ').c_str(), done, total, rate, eta);
+               std::string(static_cast<size_t>(width - filled), ' ').c_str(), done, total, rate,
+               eta);
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
 }
@@ -63,18 +64,18 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   JointMotion motion;
   const std::string motion_path = options.motion.empty() ? config.body.motion : options.motion;
   if (model.body) {
-    if (motion_path.empty()) throw SceneError(fmt::format("{}: body.motion: no motion bag given", config.path));
+    if (motion_path.empty())
+      throw SceneError(fmt::format("{}: body.motion: no motion bag given", config.path));
     std::vector<std::string> joint_order;
     for (const auto& j : model.body->joints()) joint_order.push_back(j.name);
-    motion = read_joint_motion_bag(motion_path, config.body.joint_states_topic, joint_order,
-                                   config.body.world_frame,
-                                   config.body.root_frame.empty() ? model.body->root_link()
-                                                                  : config.body.root_frame,
-                                   config.body.rest_root);
+    motion = read_joint_motion_bag(
+        motion_path, config.body.joint_states_topic, joint_order, config.body.world_frame,
+        config.body.root_frame.empty() ? model.body->root_link() : config.body.root_frame,
+        config.body.rest_root);
   } else {
     motion.name = model.body_sequence ? "mesh_sequence" : "static";
-    const auto& times = model.body_sequence ? model.body_sequence->times
-                                            : std::vector<double>{0.0, 10.0};
+    const auto& times =
+        model.body_sequence ? model.body_sequence->times : std::vector<double>{0.0, 10.0};
     for (double t = times.front(); t <= times.back() + 1e-9; t += config.dt) {
       motion.times.push_back(t);
       motion.positions.emplace_back();
@@ -182,12 +183,14 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   }
   if (!options.summary.empty()) {
     const std::string tmp = options.summary + ".partial";
-    if (fs::path(options.summary).has_parent_path()) fs::create_directories(fs::path(options.summary).parent_path());
+    if (fs::path(options.summary).has_parent_path())
+      fs::create_directories(fs::path(options.summary).parent_path());
     std::ofstream(tmp) << summary.dump(2) << "\n";
     fs::rename(tmp, options.summary);
   }
   fmt::print("wrote {} ({} garment messages for {} input frames){}{}, {:.1f} s\n", options.output,
-             writer.messages(), total, options.summary.empty() ? "" : " and ", options.summary, wall);
+             writer.messages(), total, options.summary.empty() ? "" : " and ", options.summary,
+             wall);
   return failures ? 2 : 0;
 }
 
