@@ -66,7 +66,7 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
       {"dtt: 0.1\n" + garment, "unknown key 'dtt'"},
       {"dt: fast\n" + garment, "cannot read 'fast' as a number"},
       {"garments: []\n", "at least one garment"},
-      {"garments:\n  - {name: g, mesh: missing.obj}\n", "file not found"},
+      {"garments:\n  - {name: g, mesh: missing.obj}\n", "missing.obj' does not exist"},
       {"garments:\n  - {name: g, mesh: square.obj}\n  - {name: g, mesh: square.obj}\n",
        "garment 'g' given twice"},
       {"garments:\n  - {name: g, mesh: square.obj, material: {mu: -5}}\n", "mu"},
