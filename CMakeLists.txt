@@ -17,7 +17,7 @@ endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp roslib rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_msgs tf2_eigen
-  message_generation)
+  message_generation nodelet pluginlib diagnostic_updater dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
@@ -27,16 +27,21 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)  # libsuitesparse-dev: supernodal sparse Cholesky
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_package(benchmark REQUIRED)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); only hood_cloth_train links it
 
 add_message_files(FILES GarmentMesh.msg BodyMesh.msg)
+add_service_files(FILES AttachPins.srv DetachPins.srv Reset.srv SetMaterial.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/Cloth.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES hood_cloth_core hood_cloth_ros
   CATKIN_DEPENDS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros
-                 tf2_msgs message_runtime)
+                 tf2_msgs message_runtime nodelet diagnostic_updater dynamic_reconfigure)
 
 # Warnings are errors on our own code only; third-party headers come in as SYSTEM includes.
 set(HOOD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
@@ -66,7 +71,8 @@ hood_concern_library(spatial DEPS hood_cloth_mesh)
 hood_concern_library(body DEPS hood_cloth_mesh hood_cloth_spatial urdfdom::urdfdom_model yaml-cpp)
 hood_concern_library(assets DEPS hood_cloth_body hood_cloth_mesh)
 hood_concern_library(mocap DEPS hood_cloth_body hood_cloth_assets)
-hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial)
+hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial ${CHOLMOD_LIBRARY}
+  SYSTEM_INCLUDES ${CHOLMOD_INCLUDE_DIR})
 hood_concern_library(graph DEPS hood_cloth_mesh hood_cloth_spatial)
 hood_concern_library(model DEPS hood_cloth_graph nlohmann_json::nlohmann_json)
 hood_concern_library(viz DEPS PNG::PNG)
@@ -83,7 +89,7 @@ hood_concern_library(ros DEPS hood_cloth_core ${catkin_LIBRARIES}
 if(TARGET hood_cloth_ros)
   get_target_property(ros_type hood_cloth_ros TYPE)
   if(NOT ros_type STREQUAL "INTERFACE_LIBRARY")
-    add_dependencies(hood_cloth_ros ${PROJECT_NAME}_generate_messages_cpp)
+    add_dependencies(hood_cloth_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
   endif()
 endif()
 
@@ -104,6 +110,36 @@ foreach(src ${tool_sources})
   else()
     hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
   endif()
+endforeach()
+
+# ---- the live node: cloth_node, and the same class as a nodelet (nodelet_plugins.xml) ----
+hood_executable(cloth_node src/nodes/cloth_node.cpp hood_cloth_ros hood_cloth_core)
+add_library(hood_cloth_nodelet SHARED src/nodes/cloth_nodelet.cpp)
+target_compile_options(hood_cloth_nodelet PRIVATE ${HOOD_WARNINGS})
+target_link_libraries(hood_cloth_nodelet PRIVATE hood_cloth_ros hood_cloth_core)
+# Debian's nodelet finds plugins through ROS 2 pluginlib's ament index: register the package and
+# its plugin description in the devel space; an environment hook puts that on AMENT_PREFIX_PATH.
+set(HOOD_AMENT_INDEX ${CATKIN_DEVEL_PREFIX}/share/ament_index/resource_index)
+file(WRITE ${HOOD_AMENT_INDEX}/packages/${PROJECT_NAME} "")
+file(WRITE ${HOOD_AMENT_INDEX}/nodelet__pluginlib__plugin/${PROJECT_NAME}
+     "share/${PROJECT_NAME}/nodelet_plugins.xml")
+foreach(file nodelet_plugins.xml package.xml)  # pluginlib reads the package name beside the xml
+  configure_file(${file} ${CATKIN_DEVEL_PREFIX}/share/${PROJECT_NAME}/${file} COPYONLY)
+endforeach()
+catkin_add_env_hooks(50.hood_cloth_ament SHELLS sh DIRECTORY ${PROJECT_SOURCE_DIR}/scripts/env-hooks)
+
+# ---- benchmarks: bench/*.cpp, built by `make benchmarks`, never part of the test run ----
+file(GLOB bench_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
+add_custom_target(benchmarks)
+foreach(src ${bench_sources})
+  get_filename_component(bench ${src} NAME_WE)
+  add_executable(${bench} EXCLUDE_FROM_ALL ${src})
+  target_compile_options(${bench} PRIVATE ${HOOD_WARNINGS})
+  target_link_libraries(${bench} PRIVATE hood_cloth_core benchmark::benchmark CLI11::CLI11)
+  if(bench STREQUAL "bench_engine")  # compares the engine with libtorch's NetworkPredictor
+    target_link_libraries(${bench} PRIVATE hood_cloth_train)
+  endif()
+  add_dependencies(benchmarks ${bench})
 endforeach()
 
 # ---- tests: one gtest binary per folder of test/, mirroring src/ ----
@@ -134,4 +170,18 @@ if(CATKIN_ENABLE_TESTING)
                     test/rostest/test_fk_vs_rsp.cpp)
   target_compile_options(test_fk_vs_rsp PRIVATE ${HOOD_WARNINGS})
   target_link_libraries(test_fk_vs_rsp hood_cloth_ros hood_cloth_core)
+  # cloth_node: one gtest client against the node and against the nodelet; hztest on its rate.
+  add_rostest_gtest(test_cloth_node test/rostest/cloth_node.test test/rostest/test_cloth_node.cpp)
+  target_compile_options(test_cloth_node PRIVATE ${HOOD_WARNINGS})
+  target_compile_definitions(test_cloth_node PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(test_cloth_node hood_cloth_ros hood_cloth_core)
+  add_dependencies(test_cloth_node cloth_node hood_cloth_nodelet)
+  add_rostest(test/rostest/cloth_nodelet.test DEPENDENCIES test_cloth_node)
+  add_rostest(test/rostest/cloth_node_hz.test DEPENDENCIES cloth_node)
+  add_rostest_gtest(test_cloth_node_inputs test/rostest/cloth_node_inputs.test
+                    test/rostest/test_cloth_node_inputs.cpp)
+  target_compile_options(test_cloth_node_inputs PRIVATE ${HOOD_WARNINGS})
+  target_compile_definitions(test_cloth_node_inputs PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(test_cloth_node_inputs hood_cloth_ros hood_cloth_core)
+  add_dependencies(test_cloth_node_inputs cloth_node)
 endif()

@@ -27,8 +27,8 @@ packages=(
   libassimp-dev libeigen3-dev libpng-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   # learning: libtorch (CPU) with a fast BLAS
   libtorch-dev libopenblas0-pthread
-  # benchmarks
-  libbenchmark-dev
+  # the Newton reference's sparse Cholesky (CHOLMOD), benchmarks
+  libsuitesparse-dev libbenchmark-dev
 )
 
 if [ "${HOOD_SKIP_APT:-0}" = 1 ]; then exit 0; fi

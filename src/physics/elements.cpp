@@ -210,9 +210,59 @@ void project_psd(Eigen::Matrix<double, N, N>& m) {
       eig.eigenvectors().transpose();
 }
 
+namespace {
+
+// Orthonormal basis (3K x 3(K-1)) of the complement of the translations of K vertices: the
+// Helmert basis of the vectors orthogonal to (1, ..., 1), times the 3 x 3 identity.
+template <int K>
+Eigen::Matrix<double, 3 * K, 3 * (K - 1)> translation_complement() {
+  Eigen::Matrix<double, 3 * K, 3 * (K - 1)> q = Eigen::Matrix<double, 3 * K, 3 * (K - 1)>::Zero();
+  for (int j = 0; j + 1 < K; ++j) {
+    const double s = 1.0 / std::sqrt(static_cast<double>((j + 1) * (j + 2)));
+    for (int i = 0; i < 3; ++i) {
+      for (int v = 0; v <= j; ++v) q(3 * v + i, 3 * j + i) = s;
+      q(3 * (j + 1) + i, 3 * j + i) = -(j + 1) * s;
+    }
+  }
+  return q;
+}
+
+}  // namespace
+
+template <int K>
+void project_psd_translation_invariant(Eigen::Matrix<double, 3 * K, 3 * K>& m) {
+  constexpr int kR = 3 * (K - 1);
+  using Reduced = Eigen::Matrix<double, kR, kR>;
+  if (!m.allFinite()) {
+    m.setZero();
+    return;
+  }
+  static const Eigen::Matrix<double, 3 * K, kR> q = translation_complement<K>();
+  // The certificate of project_psd: the full matrix plus sigma I is positive definite iff the
+  // reduced one plus sigma I is (the translations contribute the eigenvalue sigma).
+  const double sigma = 1e-11 * m.cwiseAbs().maxCoeff();
+  // Coefficient-based products: at these sizes the blocked GEMM kernel costs more than it saves.
+  const Eigen::Matrix<double, kR, 3 * K> qt_m = q.transpose().lazyProduct(m);
+  const Reduced reduced = qt_m.lazyProduct(q);
+  const Eigen::LLT<Reduced> llt(reduced + Reduced::Identity() * sigma);
+  if (llt.info() == Eigen::Success) return;
+  const Eigen::SelfAdjointEigenSolver<Reduced> eig(reduced);
+  if (eig.info() != Eigen::Success) {
+    m.setZero();
+    return;
+  }
+  if (eig.eigenvalues().minCoeff() >= 0.0) return;
+  const Eigen::Matrix<double, 3 * K, kR> vectors = q.lazyProduct(eig.eigenvectors());
+  const Eigen::Matrix<double, 3 * K, kR> scaled =
+      vectors * eig.eigenvalues().cwiseMax(0.0).asDiagonal();
+  m.noalias() = scaled.lazyProduct(vectors.transpose());
+}
+
 template void project_psd<3>(Eigen::Matrix<double, 3, 3>&);
 template void project_psd<9>(Eigen::Matrix<double, 9, 9>&);
 template void project_psd<12>(Eigen::Matrix<double, 12, 12>&);
+template void project_psd_translation_invariant<3>(Eigen::Matrix<double, 9, 9>&);
+template void project_psd_translation_invariant<4>(Eigen::Matrix<double, 12, 12>&);
 
 }  // namespace physics_detail
 }  // namespace hood_cloth

@@ -41,5 +41,14 @@ double bend_element(const Vec3& x0, const Vec3& x1, const Vec3& x2, const Vec3& 
 template <int N>
 void project_psd(Eigen::Matrix<double, N, N>& m);
 
+/// project_psd for the Hessian of an energy of K vertices that is invariant under translations
+/// (stretch, bend): such a matrix is zero on the three translations, which are therefore
+/// eigenvectors of eigenvalue 0, and its other eigenpairs live in their orthogonal complement. The
+/// decomposition is computed there (3(K-1) square instead of 3K, about (1 - 1/K)^3 of the cost),
+/// with the same positive-definiteness certificate; the result equals project_psd's up to
+/// rounding.
+template <int K>
+void project_psd_translation_invariant(Eigen::Matrix<double, 3 * K, 3 * K>& m);
+
 }  // namespace physics_detail
 }  // namespace hood_cloth

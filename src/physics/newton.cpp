@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
@@ -30,36 +31,103 @@ void NewtonOptions::validate(const std::string& where) const {
   if (!(armijo > 0.0 && armijo < 1.0)) {
     throw PhysicsError(fmt::format("{}: armijo must be in (0, 1), got {}", where, armijo));
   }
+  if (linear_solver != NewtonLinearSolver::kCholmod &&
+      linear_solver != NewtonLinearSolver::kSimplicialLDLT) {
+    throw PhysicsError(
+        fmt::format("{}: unknown linear_solver {}", where, static_cast<int>(linear_solver)));
+  }
+  if (threads < 1) {
+    throw PhysicsError(fmt::format("{}: threads must be >= 1, got {}", where, threads));
+  }
 }
 
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+// Longest wait (iterations) between two exact-Hessian attempts while they keep failing.
+constexpr int kMaxExactWait = 8;
+
+}  // namespace
+
 struct NewtonSolver::Workspace {
-  // The garment the pattern and the symbolic factorization belong to.
+  // The garment (and back end) the pattern and the symbolic factorization belong to.
   const ClothModel* cloth = nullptr;
   int num_vertices = -1, num_faces = -1;
   size_t num_hinges = 0;
   std::vector<int> pinned;
+  NewtonLinearSolver kind = NewtonLinearSolver::kCholmod;
 
   FreeHessianPattern pattern;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
   Eigen::VectorXd grad, grad_free, step, trial_grad, trial_grad_free;
   Points trial;
 
-  bool matches(const ClothModel& c) const {
-    return cloth == &c && num_vertices == c.num_vertices() && num_faces == c.num_faces() &&
-           num_hinges == c.hinges.size() && pinned == c.pinned;
+  Workspace() {
+    // "Not positive definite" is an expected outcome (the exact-Hessian test), not something to
+    // print; real failures are reported through cholmod().status, checked after each call.
+    llt.cholmod().print = 0;
   }
-  void bind(const ClothModel& c) {
+
+  bool matches(const ClothModel& c, NewtonLinearSolver k) const {
+    return kind == k && cloth == &c && num_vertices == c.num_vertices() &&
+           num_faces == c.num_faces() && num_hinges == c.hinges.size() && pinned == c.pinned;
+  }
+  void bind(const ClothModel& c, NewtonLinearSolver k) {
+    cloth = nullptr;  // until the analysis below has succeeded
+    pattern = FreeHessianPattern::build(c);
+    // Once per garment: the pattern never changes. Without free DOFs there is nothing to factor
+    // (the gradient is empty, so solve() returns before any factorization).
+    if (pattern.num_free > 0 && k == NewtonLinearSolver::kCholmod) {
+      llt.analyzePattern(pattern.lower);
+      check_cholmod("analysing the Hessian pattern");
+    } else if (pattern.num_free > 0) {
+      ldlt.analyzePattern(pattern.lower);
+    }
+    const Eigen::Index dofs = 3 * pattern.num_free;
+    grad_free.resize(dofs);
+    step.resize(dofs);
+    trial_grad_free.resize(dofs);
+    kind = k;
     cloth = &c;
     num_vertices = c.num_vertices();
     num_faces = c.num_faces();
     num_hinges = c.hinges.size();
     pinned = c.pinned;
-    pattern = FreeHessianPattern::build(c);
-    ldlt.analyzePattern(pattern.lower);  // once per garment: the pattern never changes
-    const Eigen::Index dofs = 3 * pattern.num_free;
-    grad_free.resize(dofs);
-    step.resize(dofs);
-    trial_grad_free.resize(dofs);
+  }
+  // CHOLMOD's status is negative on real errors (out of memory, invalid input); positive values
+  // are warnings, "not positive definite" among them.
+  void check_cholmod(const char* what) {
+    const int status = llt.cholmod().status;
+    if (status < 0) {
+      throw PhysicsError(
+          fmt::format("NewtonSolver::solve: CHOLMOD failed {} ({} free DOFs): "
+                      "status {}",
+                      what, pattern.lower.rows(), status));
+    }
+  }
+  // Factorizes pattern.lower; whether it is numerically positive definite.
+  bool factorize(NewtonReport& report) {
+    ++report.factorizations;
+    if (kind == NewtonLinearSolver::kCholmod) {
+      llt.factorize(pattern.lower);
+      check_cholmod("factorizing the Hessian");
+      return llt.info() == Eigen::Success;
+    }
+    // L D L^T with all D > 0 is positive definite (Sylvester's law of inertia).
+    ldlt.factorize(pattern.lower);
+    return ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all();
+  }
+  // step = -H^-1 grad_free with the last factorization.
+  void solve_step() {
+    if (kind == NewtonLinearSolver::kCholmod) {
+      step = llt.solve(grad_free);
+      check_cholmod("solving with the factorization");
+    } else {
+      step = ldlt.solve(grad_free);
+    }
+    step = -step;
   }
   // Free-DOF part of a full 3N gradient.
   void gather(const Eigen::VectorXd& full, Eigen::VectorXd& free) const {
@@ -105,9 +173,10 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
 
   if (!work_) work_ = std::make_unique<Workspace>();  // a moved-from solver
   Workspace& w = *work_;
-  if (!w.matches(cloth)) w.bind(cloth);
+  if (!w.matches(cloth, options_.linear_solver)) w.bind(cloth, options_.linear_solver);
   FreeHessianPattern& pattern = w.pattern;
   const int n = cloth.num_vertices();
+  const int threads = options_.threads;
 
   NewtonReport report;
   double f = potential.gradient(x, w.grad);
@@ -124,6 +193,8 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
   for (int t = 0; t < IncrementalPotential::kNumTerms; ++t) magnitude += std::abs(terms[t]);
   const double noise = 1e-13 * magnitude;
 
+  // Iterations left before the exact Hessian is tried again, and the wait after the next failure.
+  int exact_wait = 0, exact_backoff = 0;
   for (;;) {
     if (gnorm <= tolerance) {
       report.converged = true;
@@ -131,21 +202,22 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
     }
     if (report.iterations >= options_.max_iterations) break;
 
-    // Newton direction. The exact Hessian when positive definite (all D > 0 in L D L^T, by
-    // Sylvester's law of inertia); else the PSD-projected one, which inertia makes positive
-    // definite for every free vertex, so the shift is only a safeguard (rounding, extreme
-    // parameters).
+    // Newton direction. The exact Hessian when positive definite; else the PSD-projected one,
+    // which inertia makes positive definite for every free vertex, so the shift is only a
+    // safeguard (rounding, extreme parameters).
     bool factored = false;
-    if (options_.exact_hessian_first) {
-      potential.assemble_free_hessian(x, pattern, /*project_psd=*/false);
-      w.ldlt.factorize(pattern.lower);
-      factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+    if (options_.exact_hessian_first && exact_wait == 0) {
+      potential.assemble_free_hessian(x, pattern, /*project_psd=*/false, threads);
+      factored = w.factorize(report);
+      exact_backoff = factored ? 0 : std::min(std::max(1, 2 * exact_backoff), kMaxExactWait);
+      exact_wait = exact_backoff;
+    } else if (exact_wait > 0) {
+      --exact_wait;
     }
     if (!factored) {
       ++report.projected_iterations;
-      potential.assemble_free_hessian(x, pattern, /*project_psd=*/true);
-      w.ldlt.factorize(pattern.lower);
-      factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+      potential.assemble_free_hessian(x, pattern, /*project_psd=*/true, threads);
+      factored = w.factorize(report);
     }
     if (!factored) {
       double max_diag = 0.0;
@@ -156,15 +228,13 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
       for (int attempt = 0; attempt < 40 && !factored; ++attempt, shift *= 10.0) {
         for (int s : pattern.diagonal_slots) pattern.lower.valuePtr()[s] += shift - applied;
         applied = shift;
-        w.ldlt.factorize(pattern.lower);
-        factored = w.ldlt.info() == Eigen::Success && (w.ldlt.vectorD().array() > 0.0).all();
+        factored = w.factorize(report);
       }
       ++report.hessian_shifts;
     }
     double slope = 0.0;
     if (factored) {
-      w.step = w.ldlt.solve(w.grad_free);
-      w.step = -w.step;
+      w.solve_step();
       slope = w.grad_free.dot(w.step);
     }
     if (!factored || !w.step.allFinite() || !(slope < 0.0)) {

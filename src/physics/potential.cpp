@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 #include "elements.h"
 
@@ -143,30 +144,34 @@ double term_energy(int term, const TermContext& c, const Points& x, Eigen::Vecto
 
 // ---- Hessians: element blocks handed to a sink ----
 
-// sink(face, const Mat9&)
+// sink(face, const Mat9&), for the faces [begin, end) (all when end < 0).
 template <class Sink>
-void stretch_hessian(const TermContext& c, const Points& x, bool project, Sink&& sink) {
+void stretch_hessian(const TermContext& c, const Points& x, bool project, Sink&& sink,
+                     int begin = 0, int end = -1) {
   const Triangles& faces = c.cloth.faces;
   const Material& mat = c.cloth.material;
+  if (end < 0) end = static_cast<int>(faces.rows());
   Mat9 h;
-  for (int f = 0; f < faces.rows(); ++f) {
+  for (int f = begin; f < end; ++f) {
     physics_detail::stretch_element(
         row(x, faces(f, 0)), row(x, faces(f, 1)), row(x, faces(f, 2)), c.cloth.dm_inverse[f],
         c.cloth.rest_area[f] * c.params.thickness, mat.mu, mat.lambda, nullptr, &h);
-    if (project) physics_detail::project_psd<9>(h);
+    if (project) physics_detail::project_psd_translation_invariant<3>(h);
     sink(f, h);
   }
 }
 
-// sink(hinge, const Mat12&)
+// sink(hinge, const Mat12&), for the hinges [begin, end) (all when end < 0).
 template <class Sink>
-void bend_hessian(const TermContext& c, const Points& x, bool project, Sink&& sink) {
+void bend_hessian(const TermContext& c, const Points& x, bool project, Sink&& sink, int begin = 0,
+                  int end = -1) {
+  if (end < 0) end = static_cast<int>(c.cloth.hinges.size());
   Mat12 h;
-  for (size_t i = 0; i < c.cloth.hinges.size(); ++i) {
+  for (size_t i = static_cast<size_t>(begin); i < static_cast<size_t>(end); ++i) {
     const std::array<int, 4>& v = c.cloth.hinges[i];
     physics_detail::bend_element(row(x, v[0]), row(x, v[1]), row(x, v[2]), row(x, v[3]),
                                  c.cloth.hinge_weight[static_cast<Eigen::Index>(i)], nullptr, &h);
-    if (project) physics_detail::project_psd<12>(h);
+    if (project) physics_detail::project_psd_translation_invariant<4>(h);
     sink(static_cast<int>(i), h);
   }
 }
@@ -467,25 +472,56 @@ double IncrementalPotential::hessian(const Points& x, Eigen::SparseMatrix<double
 }
 
 void IncrementalPotential::assemble_free_hessian(const Points& x, FreeHessianPattern& pattern,
-                                                 bool project_psd) const {
+                                                 bool project_psd, int threads) const {
   check_x(x, "assemble_free_hessian");
   if (pattern.cloth != &cloth_) {
     throw PhysicsError(
         "IncrementalPotential::assemble_free_hessian: the pattern was built for another cloth");
   }
+  if (threads < 1) {
+    throw PhysicsError(fmt::format(
+        "IncrementalPotential::assemble_free_hessian: threads must be >= 1, got {}", threads));
+  }
   const TermContext c{cloth_, params_, inputs_, inertia_target_, contacts_};
+  const auto nnz = static_cast<size_t>(pattern.lower.nonZeros());
+  const int faces = cloth_.num_faces();
+  const int hinges = static_cast<int>(cloth_.hinges.size());
+  // Element range [part/parts, (part+1)/parts) of the stretch and bend elements into `values`.
+  const auto elements = [&](int part, int parts, double* values) {
+    std::fill(values, values + nnz, 0.0);
+    stretch_hessian(
+        c, x, project_psd,
+        [&](int f, const Mat9& h) {
+          scatter<9>(&pattern.stretch_slots[81 * static_cast<size_t>(f)], h, values);
+        },
+        faces * part / parts, faces * (part + 1) / parts);
+    bend_hessian(
+        c, x, project_psd,
+        [&](int i, const Mat12& h) {
+          scatter<12>(&pattern.bend_slots[144 * static_cast<size_t>(i)], h, values);
+        },
+        hinges * part / parts, hinges * (part + 1) / parts);
+  };
   double* values = pattern.lower.valuePtr();
-  std::fill(values, values + pattern.lower.nonZeros(), 0.0);
-  stretch_hessian(c, x, project_psd, [&](int f, const Mat9& h) {
-    scatter<9>(&pattern.stretch_slots[81 * static_cast<size_t>(f)], h, values);
-  });
-  bend_hessian(c, x, project_psd, [&](int i, const Mat12& h) {
-    scatter<12>(&pattern.bend_slots[144 * static_cast<size_t>(i)], h, values);
-  });
+  // Each helper thread sums its elements into its own buffer, added in a fixed order after the
+  // join: no locking, and the result does not depend on timing.
+  pattern.thread_values.resize(static_cast<size_t>(threads - 1));
+  std::vector<std::thread> helpers;
+  helpers.reserve(static_cast<size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) {
+    std::vector<double>& buffer = pattern.thread_values[static_cast<size_t>(t - 1)];
+    buffer.resize(nnz);
+    helpers.emplace_back(elements, t, threads, buffer.data());
+  }
+  elements(0, threads, values);
   for (int t : {kInertia, kCollision, kFriction}) {
     vertex_hessian(t, c, x, [&](int v, const Mat3& h) {
       scatter<3>(&pattern.vertex_slots[9 * static_cast<size_t>(v)], h, values);
     });
+  }
+  for (std::thread& helper : helpers) helper.join();
+  for (const std::vector<double>& buffer : pattern.thread_values) {
+    for (size_t k = 0; k < nnz; ++k) values[k] += buffer[k];
   }
 }
 

@@ -8,6 +8,18 @@
 
 namespace hood_cloth {
 
+/// Sparse Cholesky back end of the Newton direction. Both analyse the (fixed) pattern once per
+/// garment and refactorize every iteration; both reject a matrix that is not numerically positive
+/// definite, which is how the exact Hessian is tested.
+enum class NewtonLinearSolver {
+  /// CHOLMOD's supernodal LL^T: dense BLAS kernels on the supernodes (the BLAS libcholmod links,
+  /// OpenBLAS here), stops at the first non-positive pivot. About 3x faster than kSimplicialLDLT
+  /// on a 2500-vertex garment, more on larger ones.
+  kCholmod,
+  /// Eigen's SimplicialLDLT (no BLAS); positive definite when every entry of D is > 0.
+  kSimplicialLDLT,
+};
+
 struct NewtonOptions {
   int max_iterations = 50;
   double relative_tolerance = 1e-6;   ///< stop when |g| <= tol * |g_0| (free DOFs only)
@@ -18,7 +30,14 @@ struct NewtonOptions {
   /// (quadratic convergence near the optimum); otherwise, and always when false, use the
   /// element-wise PSD-projected one, whose convergence is only linear where the true Hessian of
   /// an element is indefinite (compressed or bent cloth).
+  /// While the exact Hessian keeps failing (a folding phase can last tens of iterations) it is
+  /// retried only after a wait of 1, 2, 4, then at most 8 iterations, since each failed attempt
+  /// costs an assembly and part of a factorization; a success resets the wait.
   bool exact_hessian_first = true;
+  NewtonLinearSolver linear_solver = NewtonLinearSolver::kCholmod;
+  /// Threads of the Hessian assembly, the caller's included (see
+  /// IncrementalPotential::assemble_free_hessian); 1: no thread is started.
+  int threads = 1;
   /// Throws PhysicsError naming `where` when a value is out of range (counts < 1, tolerances
   /// negative or non-finite, armijo outside (0, 1)).
   void validate(const std::string& where) const;
@@ -33,13 +52,14 @@ struct NewtonReport {
   int line_search_failures = 0;  ///< iterations whose line search found no decrease (then stop)
   int projected_iterations = 0;  ///< iterations that used the PSD-projected Hessian
   int hessian_shifts = 0;        ///< factorizations that needed a diagonal shift
+  int factorizations = 0;        ///< sparse Cholesky factorizations, failed ones included
 };
 
 /// Minimises the incremental potential over the free (non-pinned) vertices: Newton directions
 /// from the exact Hessian where it is positive definite, else from the element-wise
-/// PSD-projected one (sparse LDL^T, pattern analysed once per garment, refactorized every
-/// iteration, diagonal shift on failure), backtracking Armijo line search on the full potential.
-/// One instance per garment; it keeps its buffers between calls.
+/// PSD-projected one (sparse Cholesky, see NewtonLinearSolver: pattern analysed once per garment,
+/// refactorized every iteration, diagonal shift on failure), backtracking Armijo line search on
+/// the full potential. One instance per garment; it keeps its buffers between calls.
 class NewtonSolver {
  public:
   /// Throws PhysicsError when `options` are invalid.

@@ -65,6 +65,8 @@ struct FreeHessianPattern {
   /// 81 per face (9x9, column-major), 144 per hinge (12x12), 9 per vertex (3x3).
   std::vector<int> stretch_slots, bend_slots, vertex_slots;
   std::vector<int> diagonal_slots;  ///< 3 * num_free: slot of each diagonal entry
+  /// Scratch of a multi-threaded assembly: one partial sum of the values per helper thread.
+  std::vector<std::vector<double>> thread_values;
   /// Builds the pattern of `cloth` (which must outlive it).
   static FreeHessianPattern build(const ClothModel& cloth);
 };
@@ -119,8 +121,13 @@ class IncrementalPotential {
   double hessian(const Points& x, Eigen::SparseMatrix<double>& hess, bool project_psd) const;
 
   /// Writes the Hessian restricted to the free DOFs into `pattern.lower` (built for this
-  /// potential's cloth), without allocating. Throws PhysicsError on a pattern of another cloth.
-  void assemble_free_hessian(const Points& x, FreeHessianPattern& pattern, bool project_psd) const;
+  /// potential's cloth); single-threaded it allocates nothing. `threads` > 1 splits the
+  /// stretch and bend elements over that many threads (the caller's included), each summing into
+  /// its own buffer; the buffers are added in a fixed order, so the result is deterministic for a
+  /// given thread count (and differs from the single-threaded one by rounding only). Throws
+  /// PhysicsError on a pattern of another cloth or threads < 1.
+  void assemble_free_hessian(const Points& x, FreeHessianPattern& pattern, bool project_psd,
+                             int threads = 1) const;
 
   /// The per-term functions, for tests (finite differences) and the trainer's cross-test.
   double term_value(int term, const Points& x) const;
