@@ -17,6 +17,7 @@
 #include <set>
 
 #include "hood_cloth/mesh/topology.h"
+#include "hood_cloth/ros/msg_conversions.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;
@@ -245,27 +246,8 @@ GarmentBagWriter::~GarmentBagWriter() {
 void GarmentBagWriter::write(double stamp, const std::string& garment, const Points& x,
                              const Points& velocity, const Triangles& faces) {
   auto& msg = impl_->msg;
-  msg.header.stamp = ros::Time(stamp);
-  msg.header.frame_id = frame_id_;
-  msg.garment_name = garment;
-  const auto n = static_cast<size_t>(x.rows());
-  msg.vertices.resize(n);
-  msg.normals.resize(n);
-  msg.velocities.resize(n);
-  const Points normals = vertex_normals(x, faces);
-  for (size_t i = 0; i < n; ++i) {
-    const auto r = static_cast<Eigen::Index>(i);
-    msg.vertices[i].x = x(r, 0);
-    msg.vertices[i].y = x(r, 1);
-    msg.vertices[i].z = x(r, 2);
-    msg.normals[i].x = normals(r, 0);
-    msg.normals[i].y = normals(r, 1);
-    msg.normals[i].z = normals(r, 2);
-    msg.velocities[i].x = velocity(r, 0);
-    msg.velocities[i].y = velocity(r, 1);
-    msg.velocities[i].z = velocity(r, 2);
-  }
-  msg.triangles.assign(faces.data(), faces.data() + faces.size());
+  fill_garment_mesh(ros::Time(stamp), frame_id_, garment, x, vertex_normals(x, faces), velocity,
+                    faces, msg);
   try {
     impl_->bag.write("/hood_cloth/" + garment + "/mesh", msg.header.stamp, msg);
   } catch (const rosbag::BagException& e) {

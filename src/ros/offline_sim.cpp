@@ -72,15 +72,6 @@ int run_offline_simulation(const OfflineSimOptions& options) {
         motion_path, config.body.joint_states_topic, joint_order, config.body.world_frame,
         config.body.root_frame.empty() ? model.body->root_link() : config.body.root_frame,
         config.body.rest_root);
-  } else {
-    motion.name = model.body_sequence ? "mesh_sequence" : "static";
-    const auto& times =
-        model.body_sequence ? model.body_sequence->times : std::vector<double>{0.0, 10.0};
-    for (double t = times.front(); t <= times.back() + 1e-9; t += config.dt) {
-      motion.times.push_back(t);
-      motion.positions.emplace_back();
-      motion.root_poses.push_back(Isometry::Identity());
-    }
   }
   FrameMotion frames_motion;
   const std::string frames_path =
@@ -91,6 +82,24 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     frames_motion = read_frame_motion_bag(frames_path, config.body.world_frame, external_names);
   }
 
+  if (!model.body) {
+    // No joint motion: the input frames are the mesh sequence's, else the frames bag's.
+    motion.name = model.body_sequence ? "mesh_sequence" : frames_motion.name;
+    const std::vector<double> times =
+        model.body_sequence ? model.body_sequence->times : frames_motion.times;
+    if (times.empty()) {
+      throw SceneError(
+          fmt::format("{}: nothing drives the scene (no body motion, mesh sequence "
+                      "or frames_motion)",
+                      config.path));
+    }
+    motion.start_stamp = model.body_sequence ? 0.0 : frames_motion.start_stamp;
+    for (double t : times) {
+      motion.times.push_back(t - times.front());
+      motion.positions.emplace_back();
+      motion.root_poses.push_back(Isometry::Identity());
+    }
+  }
   int total = motion.num_frames();
   if (options.max_frames > 0) total = std::min(total, options.max_frames);
 
@@ -109,7 +118,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   auto body_at = [&](double t, BodyFrame& out) {
     for (size_t f = 0; f < external.size(); ++f) {
       external[f] = frames_motion.num_frames() > 0
-                        ? sample_frame(frames_motion, static_cast<int>(f), t)
+                        ? sample_frame(frames_motion, static_cast<int>(f),
+                                       t + motion.start_stamp - frames_motion.start_stamp)
                         : config.frames[f].rest_pose;
     }
     if (model.body) {
