@@ -1,0 +1,65 @@
+// hood_eval: a trained network against the exact implicit reference (Newton on the same
+// incremental potential), on held-out motions and garments.
+//
+// One step, from states of the Newton rollout: r = (E(x) - E(x*)) / (E(x_inertial) - E(x*)),
+// x* the Newton optimum of the step, x_inertial = 2 x_t - x_{t-1} (pins at their targets); r = 0
+// is the optimum, r = 1 no better than coasting. Reported as median and 90th percentile, with
+// the RMS distance to x* (mm) over the free vertices.
+// Rollouts of `rollout_frames` frames from rest: frames with non-finite positions, share of
+// vertex-frames inside the body, maximum edge strain, RMS distance to the Newton rollout after
+// the compare frames. Baselines: coasting, and one Newton iteration per step.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "hood_cloth/train/train_config.h"
+
+namespace hood_cloth {
+
+/// One-step statistics of one method.
+struct OneStepStats {
+  std::string method;
+  int samples = 0;
+  double median_r = 0, p90_r = 0;
+  double rms_mm = 0;  ///< RMS over samples and free vertices of |x - x*|, mm
+};
+
+/// Rollout statistics of one method.
+struct RolloutStats {
+  std::string method;
+  int frames = 0;
+  int nonfinite_frames = 0;    ///< frames not reached because positions became non-finite
+  double inside_share = 0;     ///< vertex-frames with negative signed distance to the body
+  double max_edge_strain = 0;  ///< max over frames and mesh edges of |l / l_rest - 1|
+  std::vector<int> compare_frames;
+  std::vector<double> rms_to_newton_mm;  ///< per compare frame (NaN when not reached)
+  double seconds_per_frame = 0;
+};
+
+/// Everything measured for one garment on one motion.
+struct EvalCase {
+  std::string garment, motion;
+  bool garment_held_out = false;
+  std::vector<OneStepStats> one_step;
+  std::vector<RolloutStats> rollouts;
+};
+
+struct EvalResult {
+  std::string model_path;
+  std::vector<EvalCase> cases;
+};
+
+/// Evaluates the model at `model_path` on every held-out motion for the garments of
+/// config.eval (a garment not in config.garments counts as held out), with config.physics and
+/// the garments' own materials. Progress goes to `log` when given. Throws ModelError /
+/// SafetensorsError on an unreadable model, TrainError on unknown garments.
+EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log);
+
+/// The result as JSON (NaN written as null).
+std::string eval_json(const EvalResult& result);
+/// The result as a plain-text table.
+std::string eval_table(const EvalResult& result);
+
+}  // namespace hood_cloth

@@ -1,0 +1,107 @@
+// The training (and evaluation) configuration of hood_train / hood_eval, read from YAML
+// (config/train/default.yaml documents every key). Method doc section 5.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hood_cloth/model/network_config.h"
+#include "hood_cloth/physics/material.h"
+
+namespace hood_cloth {
+
+/// Thrown for an unusable training configuration or training input; what() names the file, the
+/// key and the reason.
+class TrainError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// Rollout curriculum: 1 step at first, one more every `increase_every` iterations, at most
+/// `max_steps` (HOOD: 5000, 5). Each step of a rollout gets its own optimiser update.
+struct RolloutSchedule {
+  std::int64_t increase_every = 5000;
+  int max_steps = 5;
+  /// Rollout length at iteration `iteration` (0-based).
+  int steps_at(std::int64_t iteration) const;
+};
+
+/// Collision weight ramp: `start` until `ramp_start`, then linear to `max` over
+/// `ramp_iterations` iterations (HOOD: 5e3 -> 5e5 from 50k over 100k), J/m^3.
+struct CollisionRamp {
+  double start = 5e3, max = 5e5;
+  std::int64_t ramp_start = 50000, ramp_iterations = 100000;
+  /// Weight at iteration `iteration`.
+  double weight_at(std::int64_t iteration) const;
+};
+
+/// What hood_eval measures.
+struct EvalConfig {
+  /// Garments evaluated (the held-out garment first by convention).
+  std::vector<std::string> garments{"cape", "skirt"};
+  /// Frames of each rollout (from the motion's first frame, at rest).
+  int rollout_frames = 300;
+  /// Frames at which the rollouts are compared with the Newton rollout (RMS distance).
+  std::vector<int> compare_frames{1, 10, 30};
+  /// One-step samples per (garment, motion): states of the Newton rollout, evenly spaced.
+  int one_step_samples = 20;
+};
+
+/// Everything hood_train reads.
+struct TrainConfig {
+  std::string path;  ///< the file it was read from ("" when parsed from text)
+
+  NetworkConfig network;  ///< its material_range is also the sampling range
+  PhysicsParams physics;  ///< collision_weight is replaced by the ramp
+
+  // ---- data ----
+  /// Garments trained on (names from assets::make_default_garments()).
+  std::vector<std::string> garments{"skirt", "tube_top", "towel"};
+  /// Training motions: every motion of assets::make_default_motions() not marked held_out.
+  double noise = 3e-3;           ///< m, std of the Gaussian noise on initial positions
+  double dt = 1.0 / 30.0;        ///< s, regular time step (one motion frame)
+  double settle_dt = 1.0 / 3.0;  ///< s, time step of a sequence's first (settling) step
+  /// While rollouts are 1 step long, the probability that the step is a settling step (static
+  /// body, zero velocity, settle_dt); otherwise it starts from the skinned motion's velocity at
+  /// dt. HOOD: 0.5. Longer rollouts always start with a settling step.
+  double settle_probability = 0.5;
+  /// Nearest body and pinned vertices voting for a garment vertex's skinning frames, and the
+  /// smoothing of the weights over the garment (training_data.h SkinningOptions).
+  int skinning_neighbors = 8;
+  int skinning_smoothing = 150;
+
+  // ---- optimisation ----
+  std::int64_t iterations = 20000;
+  int batch_size = 4;  ///< sequences (each its own garment, motion, material) per step
+  std::uint64_t seed = 1;
+  /// Iterations that only collect normaliser statistics (no optimiser step); then frozen.
+  int warmup_iterations = 100;
+  double learning_rate = 5e-5;
+  double lr_decay_rate = 0.5;  ///< lr multiplied by this every lr_decay_iterations
+  std::int64_t lr_decay_iterations = 50000;
+  double grad_clip = 1.0;  ///< max global gradient norm (<= 0: off)
+  RolloutSchedule rollout;
+  CollisionRamp collision;
+  int threads = 0;  ///< torch threads; 0: every core
+
+  // ---- output ----
+  std::int64_t checkpoint_every = 500;
+  std::int64_t log_every = 10;    ///< progress line and CSV row every this many iterations
+  std::int64_t plot_every = 500;  ///< loss-curve PNG
+
+  EvalConfig eval;
+
+  /// Reads and validates a YAML file. Missing keys keep their defaults; unknown keys are
+  /// errors (they are usually typos). Throws TrainError naming the file and the key.
+  static TrainConfig load(const std::string& path);
+  /// As load(), from YAML text; `name` is used in messages.
+  static TrainConfig parse(const std::string& yaml, const std::string& name);
+  /// Throws TrainError naming the file and the bad value (also for an invalid network config
+  /// or physics parameters).
+  void validate() const;
+  /// The configuration as YAML (every key), readable by parse().
+  std::string to_yaml() const;
+};
+
+}  // namespace hood_cloth

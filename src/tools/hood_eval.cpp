@@ -1,0 +1,45 @@
+// hood_eval: a trained HOOD network against the Newton reference on held-out motions and a
+// held-out garment (one-step energy ratio, rollouts, baselines). Prints a table, writes JSON.
+//   hood_eval --config config/train/default.yaml --model out/train/model.safetensors
+//             [--output eval.json] [--frames 300] [--garments cape,skirt]
+#include <CLI/CLI.hpp>
+
+#include <fstream>
+#include <iostream>
+
+#include "hood_cloth/train/evaluation.h"
+#include "hood_cloth/train/torch_runtime.h"
+
+int main(int argc, char** argv) {
+  hood_cloth::reexec_with_passive_openmp(argv);
+  CLI::App app{"Evaluate a trained HOOD network against the implicit Newton reference"};
+  std::string config_path, model_path, output;
+  int frames = 0;
+  std::vector<std::string> garments;
+  app.add_option("--config", config_path, "training configuration (YAML; its evaluation keys)")
+      ->required();
+  app.add_option("--model", model_path, "model file written by hood_train")->required();
+  app.add_option("--output", output, "write the results as JSON here");
+  app.add_option("--frames", frames, "rollout frames (default: the config's)");
+  app.add_option("--garments", garments, "garments to evaluate (default: the config's)")
+      ->delimiter(',');
+  CLI11_PARSE(app, argc, argv);
+  try {
+    hood_cloth::TrainConfig config = hood_cloth::TrainConfig::load(config_path);
+    if (frames > 0) config.eval.rollout_frames = frames;
+    if (!garments.empty()) config.eval.garments = garments;
+    for (int& f : config.eval.compare_frames) f = std::min(f, config.eval.rollout_frames);
+    config.validate();
+    const hood_cloth::EvalResult result = hood_cloth::evaluate(config, model_path, &std::cerr);
+    std::cout << hood_cloth::eval_table(result);
+    if (!output.empty()) {
+      std::ofstream out(output);
+      out << hood_cloth::eval_json(result) << "\n";
+      if (!out) throw hood_cloth::Error("hood_eval: cannot write " + output);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "hood_eval: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,36 @@
+// hood_train: self-supervised HOOD training on the default scene (method doc section 5).
+//   hood_train --config config/train/default.yaml --output-dir out/train [--iterations N]
+// Resumes from <output-dir>/checkpoint.safetensors when present (unless --fresh).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "hood_cloth/train/torch_runtime.h"
+#include "hood_cloth/train/trainer.h"
+
+int main(int argc, char** argv) {
+  hood_cloth::reexec_with_passive_openmp(argv);
+  CLI::App app{"Self-supervised HOOD training (incremental-potential loss, no simulated data)"};
+  std::string config_path, output_dir;
+  std::int64_t iterations = -1;
+  bool fresh = false;
+  app.add_option("--config", config_path, "training configuration (YAML)")->required();
+  app.add_option("--output-dir", output_dir, "folder for checkpoint, model, log.csv, loss.png")
+      ->required();
+  app.add_option("--iterations", iterations, "total iterations to reach (default: the config's)");
+  app.add_flag("--fresh", fresh, "ignore an existing checkpoint and start over");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const hood_cloth::TrainConfig config = hood_cloth::TrainConfig::load(config_path);
+    hood_cloth::TrainOptions options;
+    options.output_dir = output_dir;
+    options.iterations = iterations;
+    options.resume = !fresh;
+    options.log = &std::cout;
+    hood_cloth::Trainer(config, options).run();
+  } catch (const std::exception& e) {
+    std::cerr << "hood_train: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,287 @@
+#include "hood_cloth/train/evaluation.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "hood_cloth/model/model_file.h"
+#include "hood_cloth/physics/newton.h"
+#include "hood_cloth/sim/simulator.h"
+#include "hood_cloth/train/network.h"
+#include "hood_cloth/train/torch_runtime.h"
+#include "hood_cloth/train/training_data.h"
+
+namespace hood_cloth {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+Points coast(const Sequence& s) {
+  Points x = 2.0 * s.x_curr() - s.x_prev();
+  s.potential().apply_pins(x);
+  return x;
+}
+
+// Sum of squared distances over the free vertices, and their count.
+std::pair<double, int> squared_distance(const Points& a, const Points& b, const ClothModel& cloth) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index v = 0; v < a.rows(); ++v) {
+    if (cloth.is_pinned(static_cast<int>(v))) continue;
+    sum += (a.row(v) - b.row(v)).squaredNorm();
+    ++n;
+  }
+  return {sum, n};
+}
+
+// Vertices of x (at the body's current frame) with negative signed distance to the nearest body
+// face within `radius`.
+int inside_count(const Points& x, const TriangleBVH& bvh, double radius) {
+  int inside = 0;
+  for (Eigen::Index v = 0; v < x.rows(); ++v) {
+    const Vec3 p = x.row(v).transpose();
+    const NearestFace nf = bvh.nearest(p, radius);
+    if (nf.face < 0) continue;
+    if (face_normal(bvh.vertices(), bvh.faces(), nf.face).dot(p - nf.point) < 0) ++inside;
+  }
+  return inside;
+}
+
+using Method = std::function<Points(Sequence&)>;
+
+}  // namespace
+
+EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log) {
+  const auto say = [&](const std::string& s) {
+    if (log != nullptr) *log << "[hood_eval] " << s << std::endl;
+  };
+  configure_torch_runtime(config.threads);
+  const ModelData model = load_model(model_path);
+  NetworkPredictor predictor(model);
+  const TrainingData data(config.eval.garments, model.config, skinning_options(config));
+  const std::vector<int> motions = data.motion_indices(true);
+  if (motions.empty()) throw TrainError("hood_eval: the default scene has no held-out motions");
+  NewtonSolver newton;
+  NewtonOptions one_iteration;
+  one_iteration.max_iterations = 1;
+  NewtonSolver newton1(one_iteration);
+
+  EvalResult result;
+  result.model_path = model_path;
+  for (size_t g = 0; g < data.garments().size(); ++g) {
+    const TrainingGarment& garment = data.garments()[g];
+    for (int m : motions) {
+      EvalCase c;
+      c.garment = garment.name;
+      c.motion = data.motions()[m].name;
+      c.garment_held_out = std::find(config.garments.begin(), config.garments.end(),
+                                     garment.name) == config.garments.end();
+      SequenceStart start;
+      start.garment = static_cast<int>(g);
+      start.motion = m;
+      start.frame = 0;
+      start.material = garment.material;
+      start.settle = false;
+      start.training_protocol = false;
+      const int frames = std::min(config.eval.rollout_frames, data.sequence_length(garment, m) - 1);
+      const int samples = std::min(config.eval.one_step_samples, frames);
+      std::vector<int> sample_frames;
+      for (int i = 0; i < samples; ++i) {
+        sample_frames.push_back(static_cast<int>((i + 0.5) * frames / samples));
+      }
+      say(fmt::format("{} on {}: Newton reference, {} frames", c.garment, c.motion, frames));
+
+      // The Newton rollout, with one-step comparisons at the sample frames.
+      std::mt19937_64 rng(0);
+      std::vector<Points> reference;
+      std::map<std::string, std::vector<double>> ratios;
+      std::map<std::string, std::pair<double, int>> sq;
+      const std::vector<std::string> one_step_methods{"network", "coasting", "newton_1"};
+      RolloutStats newton_stats;
+      newton_stats.method = "newton";
+      newton_stats.frames = frames;
+      double inside = 0, vertex_frames = 0;
+      {
+        Sequence ref(data, start, config.physics, config.dt, config.settle_dt, rng);
+        reference.push_back(ref.x_curr());
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int k = 0; k < frames; ++k) {
+          ref.prepare_step();
+          inside +=
+              inside_count(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
+          vertex_frames += static_cast<double>(ref.x_curr().rows());
+          Points x = coast(ref);
+          newton.solve(ref.potential(), ref.step_inputs(), x);
+          if (std::find(sample_frames.begin(), sample_frames.end(), k) != sample_frames.end()) {
+            const IncrementalPotential& pot = ref.potential();
+            const double e_star = pot.value(x);
+            const Points x_in = coast(ref);
+            const double denom = pot.value(x_in) - e_star;
+            Points y = x_in;
+            newton1.solve(pot, ref.step_inputs(), y);
+            const std::map<std::string, Points> candidates{
+                {"network", predictor.predict({ref.graph_input()}).front()},
+                {"coasting", x_in},
+                {"newton_1", y}};
+            for (const auto& [name, xc] : candidates) {
+              if (denom > 1e-12 * std::max(1.0, std::abs(e_star)) && xc.allFinite()) {
+                ratios[name].push_back((pot.value(xc) - e_star) / denom);
+              }
+              const auto [s2, n] = squared_distance(xc, x, ref.cloth());
+              sq[name].first += s2;
+              sq[name].second += n;
+            }
+          }
+          newton_stats.max_edge_strain =
+              std::max(newton_stats.max_edge_strain, max_edge_strain(ref.cloth(), x));
+          ref.finish_step(x);
+          reference.push_back(ref.x_curr());
+        }
+        newton_stats.seconds_per_frame =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / frames;
+      }
+      newton_stats.inside_share = vertex_frames > 0 ? inside / vertex_frames : 0;
+      newton_stats.compare_frames = config.eval.compare_frames;
+      newton_stats.rms_to_newton_mm.assign(config.eval.compare_frames.size(), 0.0);
+      for (const std::string& name : one_step_methods) {
+        OneStepStats s;
+        s.method = name;
+        s.samples = static_cast<int>(ratios[name].size());
+        s.median_r = percentile(ratios[name], 0.5);
+        s.p90_r = percentile(ratios[name], 0.9);
+        s.rms_mm = sq[name].second > 0 ? 1e3 * std::sqrt(sq[name].first / sq[name].second) : kNaN;
+        c.one_step.push_back(s);
+      }
+
+      // Rollouts of the network and the baselines from the same start.
+      const std::vector<std::pair<std::string, Method>> methods{
+          {"network", [&](Sequence& s) { return predictor.predict({s.graph_input()}).front(); }},
+          {"coasting", [](Sequence& s) { return coast(s); }},
+          {"newton_1", [&](Sequence& s) {
+             Points x = coast(s);
+             newton1.solve(s.potential(), s.step_inputs(), x);
+             return x;
+           }}};
+      for (const auto& [name, method] : methods) {
+        say(fmt::format("{} on {}: {} rollout", c.garment, c.motion, name));
+        RolloutStats r;
+        r.method = name;
+        r.frames = frames;
+        r.compare_frames = config.eval.compare_frames;
+        r.rms_to_newton_mm.assign(r.compare_frames.size(), kNaN);
+        Sequence seq(data, start, config.physics, config.dt, config.settle_dt, rng);
+        double in = 0, vf = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        int k = 0;
+        for (; k < frames; ++k) {
+          try {
+            seq.prepare_step();
+          } catch (const PhysicsError&) {
+            break;  // non-finite state
+          }
+          in += inside_count(seq.x_curr(), seq.body_bvh(), config.physics.contact_search_radius);
+          vf += static_cast<double>(seq.x_curr().rows());
+          const Points x = method(seq);
+          if (!x.allFinite()) break;
+          r.max_edge_strain = std::max(r.max_edge_strain, max_edge_strain(seq.cloth(), x));
+          seq.finish_step(x);
+          for (size_t i = 0; i < r.compare_frames.size(); ++i) {
+            if (r.compare_frames[i] == k + 1) {
+              const auto [s2, n] = squared_distance(seq.x_curr(), reference[k + 1], seq.cloth());
+              r.rms_to_newton_mm[i] = n > 0 ? 1e3 * std::sqrt(s2 / n) : kNaN;
+            }
+          }
+        }
+        r.nonfinite_frames = frames - k;
+        r.inside_share = vf > 0 ? in / vf : 0;
+        r.seconds_per_frame =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+            std::max(1, k);
+        c.rollouts.push_back(r);
+      }
+      c.rollouts.push_back(newton_stats);
+      result.cases.push_back(std::move(c));
+    }
+  }
+  return result;
+}
+
+std::string eval_json(const EvalResult& r) {
+  nlohmann::json j;
+  j["model"] = r.model_path;
+  j["cases"] = nlohmann::json::array();
+  for (const EvalCase& c : r.cases) {
+    nlohmann::json jc{
+        {"garment", c.garment}, {"motion", c.motion}, {"garment_held_out", c.garment_held_out}};
+    for (const OneStepStats& s : c.one_step) {
+      jc["one_step"][s.method] = {{"samples", s.samples},
+                                  {"median_r", s.median_r},
+                                  {"p90_r", s.p90_r},
+                                  {"rms_mm", s.rms_mm}};
+    }
+    for (const RolloutStats& s : c.rollouts) {
+      nlohmann::json rms;
+      for (size_t i = 0; i < s.compare_frames.size(); ++i) {
+        rms[std::to_string(s.compare_frames[i])] = s.rms_to_newton_mm[i];
+      }
+      jc["rollout"][s.method] = {{"frames", s.frames},
+                                 {"nonfinite_frames", s.nonfinite_frames},
+                                 {"inside_share", s.inside_share},
+                                 {"max_edge_strain", s.max_edge_strain},
+                                 {"rms_to_newton_mm", rms},
+                                 {"seconds_per_frame", s.seconds_per_frame}};
+    }
+    j["cases"].push_back(jc);
+  }
+  return j.dump(2);
+}
+
+std::string eval_table(const EvalResult& r) {
+  const auto num = [](double v, int prec) {
+    return std::isfinite(v) ? fmt::format("{:.{}f}", v, prec) : std::string("-");
+  };
+  std::string out;
+  for (const EvalCase& c : r.cases) {
+    out += fmt::format("\n{} ({}) on {}\n", c.garment,
+                       c.garment_held_out ? "held-out garment" : "training garment", c.motion);
+    out += fmt::format("  one step vs Newton optimum   {:>10} {:>10} {:>10} {:>8}\n", "median r",
+                       "p90 r", "RMS mm", "samples");
+    for (const OneStepStats& s : c.one_step) {
+      out += fmt::format("    {:<26} {:>10} {:>10} {:>10} {:>8}\n", s.method, num(s.median_r, 4),
+                         num(s.p90_r, 4), num(s.rms_mm, 3), s.samples);
+    }
+    std::string head = fmt::format("  rollout ({} frames)         {:>8} {:>9} {:>10}",
+                                   c.rollouts.empty() ? 0 : c.rollouts.front().frames, "NaN fr",
+                                   "inside %", "max strain");
+    if (!c.rollouts.empty()) {
+      for (int f : c.rollouts.front().compare_frames)
+        head += fmt::format(" {:>9}", fmt::format("mm@{}", f));
+    }
+    out += head + fmt::format(" {:>9}\n", "s/frame");
+    for (const RolloutStats& s : c.rollouts) {
+      std::string line = fmt::format("    {:<26} {:>8} {:>9} {:>10}", s.method, s.nonfinite_frames,
+                                     num(100 * s.inside_share, 3), num(s.max_edge_strain, 4));
+      for (double v : s.rms_to_newton_mm) line += fmt::format(" {:>9}", num(v, 2));
+      out += line + fmt::format(" {:>9}\n", num(s.seconds_per_frame, 4));
+    }
+  }
+  return out;
+}
+
+}  // namespace hood_cloth

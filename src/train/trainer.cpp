@@ -1,0 +1,438 @@
+#include "hood_cloth/train/trainer.h"
+
+#include <fmt/format.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "hood_cloth/model/model_file.h"
+#include "hood_cloth/train/network.h"
+#include "hood_cloth/train/physics_loss.h"
+#include "hood_cloth/train/png_plot.h"
+#include "hood_cloth/train/torch_runtime.h"
+#include "hood_cloth/train/training_data.h"
+
+namespace hood_cloth {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kCheckpoint = "checkpoint.safetensors";
+constexpr const char* kModel = "model.safetensors";
+constexpr const char* kCsv = "log.csv";
+constexpr const char* kPlot = "loss.png";
+constexpr const char* kOptimizerTensor = "trainer.optimizer";
+
+const char* kCsvHeader =
+    "iteration,rollout_steps,learning_rate,collision_weight,total,stretch,bend,gravity,inertia,"
+    "collision,friction,excess,grad_norm,seconds,warmup";
+
+std::string csv_row(const LossRow& r) {
+  std::string s = fmt::format("{},{},{:.6g},{:.6g},{:.10g}", r.iteration, r.rollout_steps,
+                              r.learning_rate, r.collision_weight, r.total);
+  for (double t : r.terms) s += fmt::format(",{:.10g}", t);
+  s += fmt::format(",{:.10g},{:.6g},{:.6g},{}", r.excess, r.grad_norm, r.seconds, r.warmup ? 1 : 0);
+  return s;
+}
+
+// Rows of an existing log with iteration < `before` (a resumed run rewrites what came later).
+std::vector<LossRow> read_csv(const fs::path& path, std::int64_t before) {
+  std::vector<LossRow> rows;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+    if (v.size() != 15) continue;
+    LossRow r;
+    r.iteration = static_cast<std::int64_t>(v[0]);
+    if (r.iteration >= before) break;
+    r.rollout_steps = static_cast<int>(v[1]);
+    r.learning_rate = v[2];
+    r.collision_weight = v[3];
+    r.total = v[4];
+    for (int t = 0; t < IncrementalPotential::kNumTerms; ++t) r.terms[t] = v[5 + t];
+    r.excess = v[11];
+    r.grad_norm = v[12];
+    r.seconds = v[13];
+    r.warmup = v[14] != 0;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long s = static_cast<long>(seconds);
+  if (s >= 3600) return fmt::format("{}h{:02}m", s / 3600, (s / 60) % 60);
+  if (s >= 60) return fmt::format("{}m{:02}s", s / 60, s % 60);
+  return fmt::format("{}s", s);
+}
+
+}  // namespace
+
+struct Trainer::Impl {
+  TrainConfig config;
+  TrainOptions options;
+  fs::path out_dir;
+  TrainingData data;
+  std::vector<int> train_motions;
+  std::vector<ScheduleStep> steps;
+  HoodNetwork net{nullptr};
+  std::unique_ptr<torch::optim::Adam> optimizer;
+  Normalizers norm;
+  GraphBuilder builder;
+  GraphBatch batch;
+  std::mt19937_64 rng;
+  std::int64_t iteration = 0;
+  std::int64_t target = 0;
+  std::vector<LossRow> history;
+  double elapsed = 0;  // training seconds before this run
+
+  Impl(const TrainConfig& c, const TrainOptions& o)
+      : config(c),
+        options(o),
+        out_dir(o.output_dir),
+        data(c.garments, c.network, skinning_options(c)),
+        train_motions(data.motion_indices(false)),
+        steps(c.network.steps()),
+        norm(Normalizers::for_config(c.network)),
+        builder(c.network),
+        rng(c.seed) {
+    config.validate();
+    if (train_motions.empty()) throw TrainError("hood_train: no training motions");
+    if (options.output_dir.empty()) throw TrainError("hood_train: no output folder given");
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    if (ec || !fs::is_directory(out_dir)) {
+      throw TrainError(
+          fmt::format("hood_train: cannot create output folder '{}'", out_dir.string()));
+    }
+    target = options.iterations >= 0 ? options.iterations : config.iterations;
+    const int threads = configure_torch_runtime(config.threads);
+    if (threads > 1 && !openmp_wait_policy_passive()) {
+      log("OMP_WAIT_POLICY is not PASSIVE: libtorch's idle threads busy-wait and steal the "
+          "cores (several times slower on few cores); hood_train sets it itself");
+    }
+    torch::manual_seed(config.seed);
+    net = HoodNetwork(config.network);
+    optimizer = std::make_unique<torch::optim::Adam>(
+        net->parameters(), torch::optim::AdamOptions(config.learning_rate));
+    if (config.warmup_iterations == 0) norm.freeze();
+    if (options.resume && fs::exists(out_dir / kCheckpoint)) resume();
+  }
+
+  void resume() {
+    const std::string path = (out_dir / kCheckpoint).string();
+    TensorFile f = read_safetensors(path);
+    const auto opt = f.tensors.find(kOptimizerTensor);
+    if (opt == f.tensors.end()) {
+      throw TrainError(fmt::format("{}: not a hood_train checkpoint (no optimiser state)", path));
+    }
+    const Tensor optimizer_bytes = opt->second;
+    f.tensors.erase(opt);
+    const ModelData m = model_from_tensors(f, path);
+    if (m.config.to_json() != config.network.to_json()) {
+      throw TrainError(
+          fmt::format("{}: the checkpoint's network config {} differs from the "
+                      "training config's {}",
+                      path, m.config.to_json(), config.network.to_json()));
+    }
+    import_weights(m, net);
+    norm = m.normalizers;
+    const auto meta = [&](const char* key) {
+      const auto it = m.metadata.find(key);
+      if (it == m.metadata.end()) {
+        throw TrainError(fmt::format("{}: metadata '{}' is missing", path, key));
+      }
+      return it->second;
+    };
+    iteration = std::stoll(meta("trainer.iteration"));
+    elapsed = std::stod(meta("trainer.elapsed_seconds"));
+    std::istringstream rs(meta("trainer.rng"));
+    rs >> rng;
+    std::istringstream os(std::string(optimizer_bytes.bytes.begin(), optimizer_bytes.bytes.end()));
+    torch::load(*optimizer, os);
+    history = read_csv(out_dir / kCsv, iteration);
+    log(fmt::format("resumed from {} at iteration {}", path, iteration));
+  }
+
+  void log(const std::string& line) const {
+    if (options.log != nullptr) *options.log << "[hood_train] " << line << std::endl;
+  }
+
+  double learning_rate(std::int64_t it) const {
+    return config.learning_rate *
+           std::pow(config.lr_decay_rate, static_cast<double>(it / config.lr_decay_iterations));
+  }
+
+  std::unique_ptr<Sequence> make_sequence(std::mt19937_64& r, int rollout, bool settle,
+                                          double collision_weight) const {
+    SequenceStart s;
+    s.garment =
+        std::uniform_int_distribution<int>(0, static_cast<int>(data.garments().size()) - 1)(r);
+    s.motion = train_motions[std::uniform_int_distribution<size_t>(0, train_motions.size() - 1)(r)];
+    s.settle = settle;
+    const int length = data.sequence_length(data.garments()[s.garment], s.motion);
+    const int hi = std::max(1, length - rollout - 1);
+    s.frame = std::uniform_int_distribution<int>(1, hi)(r);
+    s.material = sample_material(config.network.material_range, r);
+    s.noise = config.noise;
+    auto seq = std::make_unique<Sequence>(data, s, config.physics, config.dt, config.settle_dt, r);
+    seq->mutable_potential().mutable_params().collision_weight = collision_weight;
+    return seq;
+  }
+
+  // One step of every sequence: graph, forward, optional update, energies; advances them.
+  void step(std::vector<std::unique_ptr<Sequence>>& seqs, const std::vector<ClothTensors>& cloth,
+            bool accumulate, bool update, LossRow* row) {
+    for (auto& s : seqs) s->prepare_step();
+    builder.begin(&batch);
+    for (auto& s : seqs) builder.add(s->graph_input(), &batch);
+    builder.finish(&batch);
+    if (accumulate) {
+      accumulate_batch(batch, &norm);
+      std::vector<float> acc;
+      for (auto& s : seqs) {
+        const Points& a = s->skinned_acceleration();
+        acc.assign(a.data(), a.data() + a.size());
+        norm.output.accumulate(acc.data(), a.rows(), 3);
+      }
+    }
+    normalize_batch(norm, &batch);
+    const GraphTensors g = to_tensors(batch, steps);
+    torch::Tensor x_next;
+    {
+      std::optional<torch::NoGradGuard> no_grad;
+      if (!update) no_grad.emplace();
+      x_next = integrate(g, net->forward(g), norm.output);
+      if (update) {
+        torch::Tensor loss = torch::zeros({}, torch::kFloat32);
+        for (size_t i = 0; i < seqs.size(); ++i) {
+          const StepTensors st = StepTensors::build(seqs[i]->potential(), torch::kFloat32);
+          const int off = batch.cloth_offset[i], n = batch.cloth_offset[i + 1] - off;
+          loss = loss +
+                 physics_loss(cloth[i], st, seqs[i]->potential().params(), x_next.narrow(0, off, n))
+                     .total();
+        }
+        loss = loss / static_cast<double>(seqs.size());
+        optimizer->zero_grad();
+        loss.backward();
+        const double max_norm =
+            config.grad_clip > 0 ? config.grad_clip : std::numeric_limits<double>::infinity();
+        const double grad_norm = torch::nn::utils::clip_grad_norm_(net->parameters(), max_norm);
+        row->grad_norm += grad_norm / row->rollout_steps;
+        if (std::isfinite(grad_norm)) {
+          optimizer->step();
+        } else {
+          // A non-finite gradient would poison Adam's moments for good: skip the update.
+          ++row->skipped_updates;
+        }
+      }
+    }
+    const Points all = tensor_points(x_next);
+    const double weight = 1.0 / (static_cast<double>(seqs.size()) * row->rollout_steps);
+    for (size_t i = 0; i < seqs.size(); ++i) {
+      Sequence& s = *seqs[i];
+      const int off = batch.cloth_offset[i], n = batch.cloth_offset[i + 1] - off;
+      const Points x = all.middleRows(off, n);
+      EnergyTerms e;
+      const double total = s.potential().value(x, &e);
+      Points coast = 2.0 * s.x_curr() - s.x_prev();
+      s.potential().apply_pins(coast);
+      const double coast_total = s.potential().value(coast);
+      for (int t = 0; t < IncrementalPotential::kNumTerms; ++t) row->terms[t] += weight * e[t];
+      row->total += weight * total;
+      row->excess += weight * (total - coast_total);
+      s.finish_step(x);
+    }
+  }
+
+  LossRow iterate() {
+    const auto t0 = std::chrono::steady_clock::now();
+    LossRow row;
+    row.iteration = iteration;
+    row.rollout_steps = config.rollout.steps_at(iteration);
+    row.collision_weight = config.collision.weight_at(iteration);
+    row.learning_rate = learning_rate(iteration);
+    row.warmup = iteration < config.warmup_iterations;
+    for (auto& group : optimizer->param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(row.learning_rate);
+    }
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<std::unique_ptr<Sequence>> seqs;
+    std::vector<ClothTensors> cloth;
+    for (int b = 0; b < config.batch_size; ++b) {
+      const bool settle = row.rollout_steps > 1 || u(rng) < config.settle_probability;
+      seqs.push_back(make_sequence(rng, row.rollout_steps, settle, row.collision_weight));
+      cloth.push_back(ClothTensors::build(seqs.back()->cloth(), config.physics, torch::kFloat32));
+    }
+    for (int k = 0; k < row.rollout_steps; ++k) step(seqs, cloth, row.warmup, !row.warmup, &row);
+    ++iteration;
+    if (row.warmup && iteration >= config.warmup_iterations) {
+      norm.freeze();
+      log(fmt::format("normaliser statistics frozen after {} warm-up iterations", iteration));
+    }
+    row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    elapsed += row.seconds;
+    history.push_back(row);
+    return row;
+  }
+
+  double validation_excess(int sequences, std::uint64_t seed) {
+    std::mt19937_64 r(seed);
+    LossRow row;
+    row.rollout_steps = 1;
+    for (int done = 0; done < sequences;) {
+      const int n = std::min(config.batch_size, sequences - done);
+      std::vector<std::unique_ptr<Sequence>> seqs;
+      std::vector<ClothTensors> cloth;
+      for (int b = 0; b < n; ++b) {
+        seqs.push_back(make_sequence(r, 1, false, config.collision.weight_at(iteration)));
+      }
+      LossRow part;
+      part.rollout_steps = 1;
+      step(seqs, cloth, false, false, &part);
+      row.excess += part.excess * n;
+      done += n;
+    }
+    return row.excess / sequences;
+  }
+
+  ModelData model(const std::string& purpose) const {
+    std::map<std::string, std::string> meta{
+        {"trainer.iteration", std::to_string(iteration)},
+        {"trainer.config", config.to_yaml()},
+        {"trainer.elapsed_seconds", fmt::format("{:.17g}", elapsed)},
+        {"trainer.purpose", purpose}};
+    return hood_cloth::export_model(net, norm, std::move(meta));
+  }
+
+  void save_checkpoint() const {
+    TensorFile f = model_to_tensors(model("checkpoint"));
+    std::ostringstream rs;
+    rs << rng;
+    f.metadata["trainer.rng"] = rs.str();
+    std::ostringstream os;
+    torch::save(*optimizer, os);
+    const std::string bytes = os.str();
+    Tensor t;
+    t.dtype = DType::kU8;
+    t.shape = {static_cast<std::int64_t>(bytes.size())};
+    t.bytes.assign(bytes.begin(), bytes.end());
+    f.tensors[kOptimizerTensor] = std::move(t);
+    write_safetensors(f, (out_dir / kCheckpoint).string());
+  }
+
+  void write_csv() const {
+    std::string text = std::string(kCsvHeader) + "\n";
+    for (const LossRow& r : history) text += csv_row(r) + "\n";
+    write_file_atomically((out_dir / kCsv).string(), text);
+  }
+
+  void plot() const {
+    std::vector<PlotPanel> panels(6);
+    panels[0].title = "excess vs coasting (J)";
+    panels[1].title = "stretch (J)";
+    panels[2].title = "bend (J)";
+    panels[3].title = "inertia (J)";
+    panels[4].title = "collision (J)";
+    panels[5].title = "friction (J)";
+    const int term[6] = {-1,
+                         IncrementalPotential::kStretch,
+                         IncrementalPotential::kBend,
+                         IncrementalPotential::kInertia,
+                         IncrementalPotential::kCollision,
+                         IncrementalPotential::kFriction};
+    for (const LossRow& r : history) {
+      if (r.warmup) continue;
+      for (int p = 0; p < 6; ++p) {
+        panels[p].x.push_back(static_cast<double>(r.iteration));
+        panels[p].y.push_back(term[p] < 0 ? r.excess : r.terms[term[p]]);
+      }
+    }
+    write_plot_png((out_dir / kPlot).string(), panels);
+  }
+
+  TrainResult run() {
+    TrainResult result;
+    result.start_iteration = iteration;
+    {
+      std::ofstream cfg(out_dir / "config.yaml");
+      cfg << "# effective configuration of this run (hood_train)\n" << config.to_yaml();
+    }
+    log(fmt::format("training {} -> {} iterations, batch {}, {} torch threads, output {}",
+                    iteration, target, config.batch_size, torch::get_num_threads(),
+                    out_dir.string()));
+    const auto start = std::chrono::steady_clock::now();
+    auto window_start = start;
+    std::int64_t window_iterations = 0;
+    while (iteration < target) {
+      const LossRow row = iterate();
+      result.rows.push_back(row);
+      ++window_iterations;
+      const bool last = iteration >= target;
+      if (iteration % config.log_every == 0 || last) {
+        const auto now = std::chrono::steady_clock::now();
+        const double window = std::chrono::duration<double>(now - window_start).count();
+        const double rate = window > 0 ? window_iterations / window : 0;
+        window_start = now;
+        window_iterations = 0;
+        log(fmt::format(
+            "it {}/{} {:.3f} it/s ETA {} | rollout {} lr {:.2e} w_coll {:.2e} |g| {:.3g}{} | "
+            "excess {:+.4e} J | stretch {:.4e} bend {:.4e} gravity {:+.4e} inertia {:.4e} "
+            "collision {:.4e} friction {:.4e}",
+            iteration, target, rate, duration(rate > 0 ? (target - iteration) / rate : -1),
+            row.rollout_steps, row.learning_rate, row.collision_weight, row.grad_norm,
+            row.warmup ? " (warm-up)" : "", row.excess, row.terms[0], row.terms[1], row.terms[2],
+            row.terms[3], row.terms[4], row.terms[5]));
+        write_csv();
+      }
+      if (iteration % config.checkpoint_every == 0 && !last) {
+        save_checkpoint();
+        write_model(false);
+      }
+      if (iteration % config.plot_every == 0 && !last) plot();
+    }
+    save_checkpoint();
+    write_model(true);
+    write_csv();
+    plot();
+    result.end_iteration = iteration;
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.iterations_per_second =
+        result.seconds > 0 ? (result.end_iteration - result.start_iteration) / result.seconds : 0;
+    log(fmt::format("done: {} iterations in {} ({:.3f} it/s); model {}",
+                    result.end_iteration - result.start_iteration, duration(result.seconds),
+                    result.iterations_per_second, (out_dir / kModel).string()));
+    return result;
+  }
+
+  void write_model(bool final_model) const {
+    save_model(model(final_model ? "final" : "intermediate"), (out_dir / kModel).string());
+  }
+};
+
+Trainer::Trainer(const TrainConfig& config, const TrainOptions& options)
+    : impl_(std::make_unique<Impl>(config, options)) {}
+Trainer::~Trainer() = default;
+LossRow Trainer::iterate() { return impl_->iterate(); }
+TrainResult Trainer::run() { return impl_->run(); }
+std::int64_t Trainer::iteration() const { return impl_->iteration; }
+void Trainer::save_checkpoint() const { impl_->save_checkpoint(); }
+void Trainer::export_model(const std::string& path) const {
+  save_model(impl_->model("export"), path);
+}
+double Trainer::validation_excess(int sequences, std::uint64_t seed) {
+  return impl_->validation_excess(sequences, seed);
+}
+
+}  // namespace hood_cloth

@@ -1,0 +1,316 @@
+// Training configuration, training data (skinning, sequence step conventions), the trainer
+// (loss falls, checkpoint and resume reproduce an uninterrupted run, outputs) and the PNG writer.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../common/temp_dir.h"
+#include "hood_cloth/model/model_file.h"
+#include "hood_cloth/train/png_plot.h"
+#include "hood_cloth/train/trainer.h"
+#include "hood_cloth/train/training_data.h"
+
+namespace hood_cloth {
+namespace {
+
+// A configuration that trains in seconds: the smallest garment, a tiny network.
+TrainConfig tiny_config() {
+  TrainConfig c = TrainConfig::parse(R"(
+network: {latent_size: 16, mlp_hidden_layers: 1, schedule: "f,c0|d:c0,c1|u:f,c0"}
+data: {garments: [cape]}
+training:
+  iterations: 40
+  batch_size: 2
+  warmup_iterations: 4
+  learning_rate: 2.0e-3
+  lr_decay_iterations: 1000
+  threads: 1                    # no OpenMP workers: nothing busy-waits in the test process
+  checkpoint_every: 1000
+  log_every: 1000
+  plot_every: 1000
+  rollout: {increase_every: 1000, max_steps: 2}
+  collision_weight: {ramp_start: 0, ramp_iterations: 1}
+)",
+                                     "tiny");
+  return c;
+}
+
+TEST(TrainConfig, DefaultFileLoadsAndRoundTrips) {
+  const TrainConfig c =
+      TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml");
+  EXPECT_EQ(c.garments, (std::vector<std::string>{"skirt", "tube_top", "towel"}));
+  EXPECT_EQ(c.eval.garments.front(), "cape");
+  const TrainConfig again = TrainConfig::parse(c.to_yaml(), "again");
+  EXPECT_EQ(again.to_yaml(), c.to_yaml());
+  EXPECT_EQ(again.network.to_json(), c.network.to_json());
+}
+
+TEST(TrainConfig, ErrorsNameTheFileAndKey) {
+  const auto expect = [](const std::string& yaml, const std::string& fragment) {
+    try {
+      TrainConfig::parse(yaml, "bad.yaml");
+      FAIL() << yaml;
+    } catch (const TrainError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    }
+  };
+  expect("training: {batchsize: 3}", "unknown key 'training.batchsize'");
+  expect("nonsense: 1", "unknown key 'nonsense'");
+  expect("training: {batch_size: many}", "'training.batch_size' has an invalid value");
+  expect("training: {batch_size: 0}", "batch_size must be >= 1");
+  expect("network: {schedule: \"f,c7\"}", "c7");
+  expect("physics: {thickness: -1}", "thickness");
+  expect("data: {garments: []}", "at least one garment");
+  expect("evaluation: {compare_frames: [400]}", "compare_frames");
+  expect("network: [1, 2]", "'network' must be a map");
+  EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
+}
+
+TEST(TrainConfig, CurriculumAndRamps) {
+  RolloutSchedule r;
+  EXPECT_EQ(r.steps_at(0), 1);
+  EXPECT_EQ(r.steps_at(4999), 1);
+  EXPECT_EQ(r.steps_at(5000), 2);
+  EXPECT_EQ(r.steps_at(1000000), 5);
+  CollisionRamp w;
+  EXPECT_EQ(w.weight_at(0), 5e3);
+  EXPECT_EQ(w.weight_at(50000), 5e3);
+  EXPECT_DOUBLE_EQ(w.weight_at(100000), 0.5 * (5e3 + 5e5));
+  EXPECT_EQ(w.weight_at(200000), 5e5);
+}
+
+TEST(TrainingData, SkinningReproducesTheRestPoseAndFollowsPins) {
+  NetworkConfig net;
+  const TrainingData data({"cape", "towel"}, net);
+  ASSERT_EQ(data.garments().size(), 2u);
+  // Motions start at rest: frame 0 skins to the rest mesh.
+  const int motion = data.motion_indices(false).front();
+  std::vector<Isometry> frames;
+  data.frame_poses(motion, 0, &frames);
+  for (const TrainingGarment& g : data.garments()) {
+    for (int v = 0; v < g.rest.num_vertices(); ++v) {
+      double sum = 0;
+      for (int k = 0; k < g.skin_k; ++k) sum += g.skin_weight[v * g.skin_k + k];
+      ASSERT_NEAR(sum, 1.0, 1e-12) << g.name;
+    }
+    Points skinned;
+    data.skin(g, frames, &skinned);
+    EXPECT_LT((skinned - g.rest.vertices).cwiseAbs().maxCoeff(), 1e-9) << g.name;
+    EXPECT_FALSE(g.pinned.empty());
+  }
+  EXPECT_FALSE(data.garments()[0].external_frames);
+  EXPECT_TRUE(data.garments()[1].external_frames);  // the towel follows the grippers
+  // Later in the motion the cape's pins move rigidly with the chest.
+  data.frame_poses(motion, 60, &frames);
+  Points targets;
+  data.pin_targets(data.garments()[0], frames, &targets);
+  Points skinned;
+  data.skin(data.garments()[0], frames, &skinned);
+  for (int v : data.garments()[0].pinned) {
+    EXPECT_LT((skinned.row(v) - targets.row(v)).norm(), 1e-12);
+  }
+  EXPECT_THROW(TrainingData({"poncho"}, net), TrainError);
+}
+
+TEST(Sequence, StepConventionsSettleThenStartAtRest) {
+  NetworkConfig net;
+  const TrainingData data({"cape"}, net);
+  std::mt19937_64 rng(3);
+  SequenceStart s;
+  s.motion = data.motion_indices(false).front();
+  s.frame = 40;
+  s.noise = 0.003;
+  PhysicsParams physics;
+  Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
+  seq.prepare_step();
+  EXPECT_DOUBLE_EQ(seq.dt(), 1.0 / 3);
+  EXPECT_EQ(seq.x_prev(), seq.x_curr());  // settling: zero velocity
+  const StepInputs in0 = seq.step_inputs();
+  EXPECT_EQ(*in0.body.at_t, *in0.body.at_next);  // static body
+  EXPECT_EQ(seq.skinned_acceleration().cwiseAbs().maxCoeff(), 0.0);
+  Points moved = seq.x_curr();
+  moved.array() += 0.001;
+  seq.finish_step(moved);
+  seq.prepare_step();
+  EXPECT_DOUBLE_EQ(seq.dt(), 1.0 / 30);
+  EXPECT_EQ(seq.x_prev(), seq.x_curr());  // step 1: the garment starts at rest
+  const StepInputs in1 = seq.step_inputs();
+  EXPECT_GT((*in1.body.at_next - *in1.body.at_t).cwiseAbs().maxCoeff(), 0.0);  // body moves
+  const GarmentStepInput g = seq.graph_input();
+  EXPECT_EQ(*g.body_prev, *g.body_curr);  // ... from rest
+  seq.finish_step(seq.x_curr());
+  seq.prepare_step();
+  EXPECT_GT((seq.x_curr() - seq.x_prev()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(seq.step(), 2);
+
+  SequenceStart bad = s;
+  bad.settle = false;
+  bad.frame = 0;  // a moving start needs the frame before
+  EXPECT_THROW(Sequence(data, bad, physics, 1.0 / 30, 1.0 / 3, rng), TrainError);
+}
+
+TEST(Trainer, LossFallsOnATinyRun) {
+  testing::TempDir dir;
+  TrainConfig c = tiny_config();
+  TrainOptions o;
+  o.output_dir = dir.path().string();
+  Trainer t(c, o);
+  for (int i = 0; i < c.warmup_iterations; ++i) t.iterate();
+  const double before = t.validation_excess(6, 99);
+  const TrainResult r = t.run();
+  const double after = t.validation_excess(6, 99);
+  EXPECT_EQ(r.end_iteration, 40);
+  EXPECT_LT(after, before) << "validation excess energy " << before << " J -> " << after << " J";
+  // Well below the untrained network: at least half of its excess over coasting is gone.
+  EXPECT_LT(after, 0.5 * before);
+  for (const LossRow& row : r.rows) EXPECT_TRUE(std::isfinite(row.total));
+  // Outputs: model (frozen normalisers), checkpoint, log, plot, config.
+  const ModelData m = load_model(dir.file("model.safetensors"));
+  EXPECT_TRUE(m.normalizers.frozen());
+  EXPECT_EQ(m.metadata.at("trainer.iteration"), "40");
+  std::ifstream csv(dir.file("log.csv"));
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 41);
+  EXPECT_GT(std::filesystem::file_size(dir.file("loss.png")), 1000u);
+  EXPECT_TRUE(std::filesystem::exists(dir.file("checkpoint.safetensors")));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("config.yaml")));
+}
+
+TEST(Trainer, ResumeReproducesAnUninterruptedRun) {
+  testing::TempDir a, b;
+  TrainConfig c = tiny_config();
+  c.rollout.increase_every = 5;  // cross a curriculum change: rollouts of 2 steps after it. 5
+  c.batch_size = 1;
+  TrainOptions oa;
+  oa.output_dir = a.path().string();
+  oa.iterations = 8;
+  Trainer(c, oa).run();
+
+  TrainOptions ob;
+  ob.output_dir = b.path().string();
+  ob.iterations = 5;
+  Trainer(c, ob).run();
+  ob.iterations = 8;
+  Trainer resumed(c, ob);
+  EXPECT_EQ(resumed.iteration(), 5);
+  resumed.run();
+
+  const ModelData ma = load_model(a.file("model.safetensors"));
+  const ModelData mb = load_model(b.file("model.safetensors"));
+  for (const auto& [name, t] : ma.parameters) {
+    EXPECT_EQ(t.bytes, mb.parameters.at(name).bytes) << name;
+  }
+  std::ifstream la(a.file("log.csv")), lb(b.file("log.csv"));
+  std::string sa, sb;
+  int rows = 0;
+  while (std::getline(la, sa) && std::getline(lb, sb)) {
+    // Energies identical; only the wall-time column may differ.
+    EXPECT_EQ(sa.substr(0, sa.rfind(',', sa.rfind(',') - 1)),
+              sb.substr(0, sb.rfind(',', sb.rfind(',') - 1)));
+    ++rows;
+  }
+  EXPECT_EQ(rows, 9);
+
+  // A checkpoint of another network is refused.
+  TrainConfig other = c;
+  other.network.latent_size = 8;
+  EXPECT_THROW(Trainer(other, ob), TrainError);
+}
+
+// A tiny inflate for the fixed-Huffman blocks encode_png writes: an independent decoder.
+class Inflater {
+ public:
+  explicit Inflater(const std::string& s) : s_(s) {}
+  std::string run() {
+    pos_ = 2 * 8;  // zlib header
+    std::string out;
+    bool final = false;
+    while (!final) {
+      final = bits(1);
+      const int type = bits(2);
+      if (type != 1) throw std::runtime_error("not a fixed-Huffman block");
+      for (;;) {
+        const int sym = symbol();
+        if (sym < 256) {
+          out.push_back(static_cast<char>(sym));
+        } else if (sym == 256) {
+          break;
+        } else {
+          static const int base[29] = {3,  4,  5,  6,   7,   8,   9,   10,  11, 13,
+                                       15, 17, 19, 23,  27,  31,  35,  43,  51, 59,
+                                       67, 83, 99, 115, 131, 163, 195, 227, 258};
+          static const int extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
+                                        2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+          static const int dbase[30] = {1,    2,    3,    4,     5,     7,    9,    13,
+                                        17,   25,   33,   49,    65,    97,   129,  193,
+                                        257,  385,  513,  769,   1025,  1537, 2049, 3073,
+                                        4097, 6145, 8193, 12289, 16385, 24577};
+          static const int dextra[30] = {0, 0, 0, 0, 1, 1, 2, 2,  3,  3,  4,  4,  5,  5,  6,
+                                         6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
+          const int len = base[sym - 257] + bits(extra[sym - 257]);
+          int d = 0;
+          for (int i = 0; i < 5; ++i) d = (d << 1) | bits(1);
+          const int dist = dbase[d] + bits(dextra[d]);
+          for (int i = 0; i < len; ++i) out.push_back(out[out.size() - dist]);
+        }
+      }
+    }
+    return out;
+  }
+
+ private:
+  int bits(int n) {
+    int v = 0;
+    for (int i = 0; i < n; ++i, ++pos_) v |= ((s_[pos_ / 8] >> (pos_ % 8)) & 1) << i;
+    return v;
+  }
+  int symbol() {  // fixed literal/length code, read MSB first
+    int code = 0;
+    for (int len = 1; len <= 9; ++len) {
+      code = (code << 1) | bits(1);
+      if (len == 7 && code <= 0x17) return 256 + code;
+      if (len == 8 && code >= 0x30 && code <= 0xbf) return code - 0x30;
+      if (len == 8 && code >= 0xc0 && code <= 0xc7) return 280 + code - 0xc0;
+      if (len == 9 && code >= 0x190) return 144 + code - 0x190;
+    }
+    throw std::runtime_error("bad code");
+  }
+  const std::string& s_;
+  size_t pos_ = 0;
+};
+
+TEST(Png, EncodesDecodablePixels) {
+  const int w = 37, h = 11;
+  std::vector<std::uint8_t> rgb(3 * w * h, 255);
+  for (int i = 0; i < w * h; ++i) {
+    if (i % 7 == 0) rgb[3 * i] = static_cast<std::uint8_t>(i);
+  }
+  const std::string png = encode_png(w, h, rgb);
+  ASSERT_EQ(png.substr(0, 8), "\x89PNG\r\n\x1a\n");
+  // IDAT follows the 25-byte IHDR chunk.
+  const size_t idat = 8 + 25;
+  ASSERT_EQ(png.substr(idat + 4, 4), "IDAT");
+  const std::uint32_t len = (static_cast<std::uint8_t>(png[idat]) << 24) |
+                            (static_cast<std::uint8_t>(png[idat + 1]) << 16) |
+                            (static_cast<std::uint8_t>(png[idat + 2]) << 8) |
+                            static_cast<std::uint8_t>(png[idat + 3]);
+  const std::string raw = Inflater(png.substr(idat + 8, len)).run();
+  ASSERT_EQ(raw.size(), static_cast<size_t>(h * (1 + 3 * w)));
+  for (int y = 0; y < h; ++y) {
+    ASSERT_EQ(raw[y * (1 + 3 * w)], 0);  // filter none
+    for (int x = 0; x < 3 * w; ++x) {
+      ASSERT_EQ(static_cast<std::uint8_t>(raw[y * (1 + 3 * w) + 1 + x]), rgb[y * 3 * w + x]);
+    }
+  }
+  EXPECT_THROW(encode_png(2, 2, rgb), Error);
+  testing::TempDir dir;
+  write_plot_png(dir.file("p.png"), {{"loss", {0, 1, 2, 3}, {4, 3, 2.5, 2}}, {"empty", {}, {}}});
+  EXPECT_GT(std::filesystem::file_size(dir.file("p.png")), 100u);
+}
+
+}  // namespace
+}  // namespace hood_cloth
