@@ -32,7 +32,7 @@ find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); only hood_cloth_train links it
 
-add_message_files(FILES GarmentMesh.msg BodyMesh.msg)
+add_message_files(FILES GarmentMesh.msg BodyMesh.msg TrainProgress.msg)
 add_service_files(FILES AttachPins.srv DetachPins.srv Reset.srv SetMaterial.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Cloth.cfg)
@@ -112,6 +112,13 @@ foreach(src ${tool_sources})
   endif()
 endforeach()
 
+# ---- trainer_node: the trainer from ROS parameters, progress on a topic (ROS + libtorch) ----
+add_library(hood_cloth_ros_train STATIC src/ros/train/trainer_node.cpp)
+target_compile_options(hood_cloth_ros_train PRIVATE ${HOOD_WARNINGS})
+target_link_libraries(hood_cloth_ros_train PUBLIC hood_cloth_ros hood_cloth_train)
+add_dependencies(hood_cloth_ros_train ${PROJECT_NAME}_generate_messages_cpp)
+hood_executable(trainer_node src/nodes/trainer_node.cpp hood_cloth_ros_train)
+
 # ---- the live node: cloth_node, and the same class as a nodelet (nodelet_plugins.xml) ----
 hood_executable(cloth_node src/nodes/cloth_node.cpp hood_cloth_ros hood_cloth_core)
 add_library(hood_cloth_nodelet SHARED src/nodes/cloth_nodelet.cpp)
@@ -184,4 +191,9 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_cloth_node_inputs PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(test_cloth_node_inputs hood_cloth_ros hood_cloth_core)
   add_dependencies(test_cloth_node_inputs cloth_node)
+  add_rostest_gtest(test_trainer_node test/rostest/trainer_node.test
+                    test/rostest/test_trainer_node.cpp)
+  target_compile_options(test_trainer_node PRIVATE ${HOOD_WARNINGS})
+  target_link_libraries(test_trainer_node hood_cloth_ros hood_cloth_core)
+  add_dependencies(test_trainer_node trainer_node)
 endif()

@@ -44,6 +44,19 @@ physics:                        # the incremental potential (physics/material.h 
 
 data:
   garments: [skirt, tube_top, towel]   # the cape is held out for hood_eval
+  # Body-motion bags: the procedural motions of hood_make_scene and the CMU captures converted
+  # by hood_bvh_to_bag (data/mocap/README.md). Held-out ones are only used by hood_eval.
+  train_motions:
+    - package://hood_cloth/data/motions/train/walk_in_place.bag
+    - package://hood_cloth/data/motions/train/arm_raises.bag
+    - package://hood_cloth/data/motions/train/torso_twist.bag
+    - package://hood_cloth/data/motions/train/bow.bag
+    - package://hood_cloth/data/motions/train/side_stretch.bag
+    - package://hood_cloth/data/motions/train/cmu_131_01_walk.bag
+  held_out_motions:
+    - package://hood_cloth/data/motions/held_out/jumping_jacks.bag
+    - package://hood_cloth/data/motions/held_out/fast_swing.bag
+    - package://hood_cloth/data/motions/held_out/cmu_131_02_walk.bag
   noise: 0.003                  # m, Gaussian noise on the initial positions
   dt: 0.0333333333333333        # s, one motion frame
   settle_dt: 0.333333333333333  # s, the settling first step of a sequence

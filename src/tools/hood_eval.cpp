@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "hood_cloth/ros/training_motions.h"
 #include "hood_cloth/train/evaluation.h"
 #include "hood_cloth/train/torch_runtime.h"
 
@@ -30,7 +31,10 @@ int main(int argc, char** argv) {
     if (!garments.empty()) config.eval.garments = garments;
     for (int& f : config.eval.compare_frames) f = std::min(f, config.eval.rollout_frames);
     config.validate();
-    const hood_cloth::EvalResult result = hood_cloth::evaluate(config, model_path, &std::cerr);
+    const hood_cloth::EvalResult result =
+        hood_cloth::evaluate(config, model_path, &std::cerr,
+                             hood_cloth::read_training_motions(
+                                 config.train_motions, config.held_out_motions, config_path));
     std::cout << hood_cloth::eval_table(result);
     if (!output.empty()) {
       std::ofstream out(output);

@@ -5,6 +5,7 @@
 
 #include <iostream>
 
+#include "hood_cloth/ros/training_motions.h"
 #include "hood_cloth/train/torch_runtime.h"
 #include "hood_cloth/train/trainer.h"
 
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
     options.iterations = iterations;
     options.resume = !fresh;
     options.log = &std::cout;
+    options.motions = hood_cloth::read_training_motions(config.train_motions,
+                                                        config.held_out_motions, config_path);
     hood_cloth::Trainer(config, options).run();
   } catch (const std::exception& e) {
     std::cerr << "hood_train: " << e.what() << std::endl;

@@ -67,16 +67,18 @@ using Method = std::function<Points(Sequence&)>;
 
 }  // namespace
 
-EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log) {
+EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log,
+                    std::vector<JointMotion> motions) {
   const auto say = [&](const std::string& s) {
     if (log != nullptr) *log << "[hood_eval] " << s << std::endl;
   };
   configure_torch_runtime(config.threads);
   const ModelData model = load_model(model_path);
   NetworkPredictor predictor(model);
-  const TrainingData data(config.eval.garments, model.config, skinning_options(config));
-  const std::vector<int> motions = data.motion_indices(true);
-  if (motions.empty()) throw TrainError("hood_eval: the default scene has no held-out motions");
+  const TrainingData data(config.eval.garments, model.config, skinning_options(config),
+                          std::move(motions));
+  const std::vector<int> held_out = data.motion_indices(true);
+  if (held_out.empty()) throw TrainError("hood_eval: the default scene has no held-out motions");
   NewtonSolver newton;
   NewtonOptions one_iteration;
   one_iteration.max_iterations = 1;
@@ -86,7 +88,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
   result.model_path = model_path;
   for (size_t g = 0; g < data.garments().size(); ++g) {
     const TrainingGarment& garment = data.garments()[g];
-    for (int m : motions) {
+    for (int m : held_out) {
       EvalCase c;
       c.garment = garment.name;
       c.motion = data.motions()[m].name;

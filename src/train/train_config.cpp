@@ -134,6 +134,8 @@ TrainConfig TrainConfig::parse(const std::string& yaml, const std::string& name)
 
   MapReader data(top.child("data"), "data", name);
   data.get("garments", &c.garments);
+  data.get("train_motions", &c.train_motions);
+  data.get("held_out_motions", &c.held_out_motions);
   data.get("noise", &c.noise);
   data.get("dt", &c.dt);
   data.get("settle_dt", &c.settle_dt);
@@ -193,6 +195,8 @@ void TrainConfig::validate() const {
     throw TrainError(e.what());
   }
   require(!garments.empty(), f, "data.garments must name at least one garment");
+  require(train_motions.empty() == held_out_motions.empty(), f,
+          "data.train_motions and data.held_out_motions must both be given or both be empty");
   require(std::isfinite(noise) && noise >= 0, f,
           fmt::format("data.noise must be >= 0 m, got {}", noise));
   require(std::isfinite(dt) && dt > 0, f, fmt::format("data.dt must be > 0 s, got {}", dt));
@@ -268,6 +272,8 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::EndMap;
   out << YAML::Key << "data" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "garments" << YAML::Value << YAML::Flow << garments;
+  out << YAML::Key << "train_motions" << YAML::Value << YAML::Flow << train_motions;
+  out << YAML::Key << "held_out_motions" << YAML::Value << YAML::Flow << held_out_motions;
   out << YAML::Key << "noise" << YAML::Value << noise;
   out << YAML::Key << "dt" << YAML::Value << dt;
   out << YAML::Key << "settle_dt" << YAML::Value << settle_dt;

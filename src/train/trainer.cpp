@@ -100,7 +100,7 @@ struct Trainer::Impl {
       : config(c),
         options(o),
         out_dir(o.output_dir),
-        data(c.garments, c.network, skinning_options(c)),
+        data(c.garments, c.network, skinning_options(c), o.motions),
         train_motions(data.motion_indices(false)),
         steps(c.network.steps()),
         norm(Normalizers::for_config(c.network)),
@@ -374,15 +374,17 @@ struct Trainer::Impl {
     const auto start = std::chrono::steady_clock::now();
     auto window_start = start;
     std::int64_t window_iterations = 0;
+    double rate = 0;  // iterations per second over the last log window
     while (iteration < target) {
       const LossRow row = iterate();
       result.rows.push_back(row);
       ++window_iterations;
-      const bool last = iteration >= target;
+      const bool stop = options.stop_requested && options.stop_requested();
+      const bool last = iteration >= target || stop;
       if (iteration % config.log_every == 0 || last) {
         const auto now = std::chrono::steady_clock::now();
         const double window = std::chrono::duration<double>(now - window_start).count();
-        const double rate = window > 0 ? window_iterations / window : 0;
+        rate = window > 0 ? window_iterations / window : 0;
         window_start = now;
         window_iterations = 0;
         log(fmt::format(
@@ -400,6 +402,11 @@ struct Trainer::Impl {
         write_model(false);
       }
       if (iteration % config.plot_every == 0 && !last) plot();
+      if (options.on_iteration) options.on_iteration(row, rate);
+      if (stop) {
+        log(fmt::format("stop requested at iteration {}", iteration));
+        break;
+      }
     }
     save_checkpoint();
     write_model(true);

@@ -55,12 +55,24 @@ void PosableBody::pose(const std::vector<Isometry>& link_poses, Points* out) con
 }
 
 TrainingData::TrainingData(const std::vector<std::string>& garment_names,
-                           const NetworkConfig& network, const SkinningOptions& skinning)
+                           const NetworkConfig& network, const SkinningOptions& skinning,
+                           std::vector<JointMotion> motions)
     : body_edge_radius_(network.body_edge_radius),
       mannequin_(assets::make_mannequin()),
       body_(mannequin_),
-      motions_(assets::make_default_motions()),
+      motions_(motions.empty() ? assets::make_default_motions() : std::move(motions)),
       external_(assets::make_gripper_motion()) {
+  for (const JointMotion& m : motions_) {
+    if (m.num_frames() == 0)
+      throw TrainError(fmt::format("TrainingData: motion '{}' is empty", m.name));
+    for (const Eigen::VectorXd& q : m.positions) {
+      if (q.size() != static_cast<Eigen::Index>(mannequin_.joints.size())) {
+        throw TrainError(fmt::format(
+            "TrainingData: motion '{}' has {} joint values per frame, the mannequin {} joints",
+            m.name, q.size(), mannequin_.joints.size()));
+      }
+    }
+  }
   const Eigen::VectorXd q0 =
       Eigen::VectorXd::Zero(static_cast<Eigen::Index>(mannequin_.joints.size()));
   rest_frames_ = mannequin_.link_poses(q0, mannequin_.rest_root);

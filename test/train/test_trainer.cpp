@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "../common/temp_dir.h"
+#include "hood_cloth/assets/mannequin.h"
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/train/png_plot.h"
 #include "hood_cloth/train/trainer.h"
@@ -310,6 +311,57 @@ TEST(Png, EncodesDecodablePixels) {
   testing::TempDir dir;
   write_plot_png(dir.file("p.png"), {{"loss", {0, 1, 2, 3}, {4, 3, 2.5, 2}}, {"empty", {}, {}}});
   EXPECT_GT(std::filesystem::file_size(dir.file("p.png")), 100u);
+}
+
+}  // namespace
+}  // namespace hood_cloth
+
+namespace hood_cloth {
+namespace {
+
+TEST(Trainer, ReportsEveryIterationAndStopsWhenAsked) {
+  testing::TempDir dir;
+  TrainConfig c = tiny_config();
+  c.batch_size = 1;
+  TrainOptions o;
+  o.output_dir = dir.path().string();
+  std::vector<std::int64_t> reported;
+  o.on_iteration = [&](const LossRow& row, double rate) {
+    reported.push_back(row.iteration);
+    EXPECT_GE(rate, 0.0);
+  };
+  o.stop_requested = [&] { return reported.size() >= 5; };
+  const TrainResult r = Trainer(c, o).run();
+  EXPECT_EQ(reported, (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5}));  // polled after each report
+  EXPECT_EQ(r.end_iteration, 6);
+  // Stopped early, it still leaves a checkpoint to resume from and the model of that iteration.
+  EXPECT_EQ(load_model(dir.file("model.safetensors")).metadata.at("trainer.iteration"), "6");
+  EXPECT_TRUE(std::filesystem::exists(dir.file("checkpoint.safetensors")));
+}
+
+TEST(TrainingData, UsesTheGivenMotionsAndRejectsForeignOnes) {
+  NetworkConfig net;
+  JointMotion still;
+  still.name = "still";
+  still.held_out = true;
+  const int joints = static_cast<int>(assets::make_mannequin().joints.size());
+  still.joint_names.assign(joints, "j");
+  still.times = {0.0, 1.0 / 30};
+  still.positions.assign(2, Eigen::VectorXd::Zero(joints));
+  still.root_poses.assign(2, assets::make_mannequin().rest_root);
+  const TrainingData data({"cape"}, net, {}, {still});
+  ASSERT_EQ(data.motions().size(), 1u);
+  EXPECT_EQ(data.motion_indices(true), std::vector<int>{0});
+  EXPECT_TRUE(data.motion_indices(false).empty());
+
+  JointMotion arm = still;
+  arm.positions.assign(2, Eigen::VectorXd::Zero(3));
+  try {
+    TrainingData({"cape"}, net, {}, {arm});
+    FAIL() << "a 3-joint motion was accepted for the mannequin";
+  } catch (const TrainError& e) {
+    EXPECT_NE(std::string(e.what()).find("still"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "hood_cloth/body/motion.h"
 #include "hood_cloth/train/train_config.h"
 
 namespace hood_cloth {
@@ -54,8 +55,10 @@ struct EvalResult {
 /// Evaluates the model at `model_path` on every held-out motion for the garments of
 /// config.eval (a garment not in config.garments counts as held out), with config.physics and
 /// the garments' own materials. Progress goes to `log` when given. Throws ModelError /
-/// SafetensorsError on an unreadable model, TrainError on unknown garments.
-EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log);
+/// SafetensorsError on an unreadable model, TrainError on unknown garments. `motions`: as
+/// TrainingData's (empty: the procedural default motions); the held-out ones are evaluated.
+EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log,
+                    std::vector<JointMotion> motions = {});
 
 /// The result as JSON (NaN written as null).
 std::string eval_json(const EvalResult& result);

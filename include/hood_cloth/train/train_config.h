@@ -58,7 +58,11 @@ struct TrainConfig {
   // ---- data ----
   /// Garments trained on (names from assets::make_default_garments()).
   std::vector<std::string> garments{"skirt", "tube_top", "towel"};
-  /// Training motions: every motion of assets::make_default_motions() not marked held_out.
+  /// Body-motion bags (sensor_msgs/JointState + /tf root, as hood_make_scene and hood_bvh_to_bag
+  /// write them; package:// URIs or paths relative to the config file) trained on and held out
+  /// for hood_eval. Both empty: the procedural motions of assets::make_default_motions(). The
+  /// tools read them (ros/training_motions.h) and pass them in TrainOptions / evaluate().
+  std::vector<std::string> train_motions, held_out_motions;
   double noise = 3e-3;           ///< m, std of the Gaussian noise on initial positions
   double dt = 1.0 / 30.0;        ///< s, regular time step (one motion frame)
   double settle_dt = 1.0 / 3.0;  ///< s, time step of a sequence's first (settling) step

@@ -8,28 +8,17 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "hood_cloth/body/motion.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/train/train_config.h"
 
 namespace hood_cloth {
-
-/// Where and how to train.
-struct TrainOptions {
-  /// Folder for checkpoint.safetensors, model.safetensors, log.csv, loss.png, config.yaml
-  /// (created when missing).
-  std::string output_dir;
-  /// Total iterations to reach; -1: the config's.
-  std::int64_t iterations = -1;
-  /// Continue from output_dir/checkpoint.safetensors when it exists.
-  bool resume = true;
-  /// Progress lines go here (nullptr: none).
-  std::ostream* log = nullptr;
-};
 
 /// One iteration's record (energies in J, averaged over the batch and the rollout's steps).
 struct LossRow {
@@ -47,6 +36,28 @@ struct LossRow {
   int skipped_updates = 0;  ///< steps whose gradient was not finite (no update made)
   double seconds = 0;       ///< wall time of the iteration
   bool warmup = false;
+};
+
+/// Where and how to train.
+struct TrainOptions {
+  /// Folder for checkpoint.safetensors, model.safetensors, log.csv, loss.png, config.yaml
+  /// (created when missing).
+  std::string output_dir;
+  /// Total iterations to reach; -1: the config's.
+  std::int64_t iterations = -1;
+  /// Continue from output_dir/checkpoint.safetensors when it exists.
+  bool resume = true;
+  /// Progress lines go here (nullptr: none).
+  std::ostream* log = nullptr;
+  /// Body motions (TrainingData's `motions`; those not held out are trained on). Empty: the
+  /// procedural default motions.
+  std::vector<JointMotion> motions;
+  /// Called by run() after every iteration with its record and the iterations per second of
+  /// the last log window (e.g. the trainer node publishes it). Empty: none.
+  std::function<void(const LossRow&, double iterations_per_second)> on_iteration;
+  /// Polled by run() after every iteration; true ends the run early, with the checkpoint, the
+  /// model and the plot written as at the end (e.g. on ROS shutdown). Empty: never.
+  std::function<bool()> stop_requested;
 };
 
 /// Summary of a run.

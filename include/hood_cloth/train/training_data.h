@@ -72,9 +72,12 @@ class TrainingData {
  public:
   /// Builds the garments named in `garment_names` (assets::make_default_garments() names) with
   /// graphs of `network.num_coarse_levels` coarse levels and the given skinning. Throws
-  /// TrainError naming an unknown garment or on invalid skinning options.
+  /// TrainError naming an unknown garment or on invalid skinning options. `motions`: the
+  /// mannequin's body motions (positions in its joint order, held_out set); empty: the
+  /// procedural assets::make_default_motions(). Throws TrainError on a motion whose joints do
+  /// not match the mannequin's.
   TrainingData(const std::vector<std::string>& garment_names, const NetworkConfig& network,
-               const SkinningOptions& skinning = {});
+               const SkinningOptions& skinning = {}, std::vector<JointMotion> motions = {});
 
   /// The garments built (in the order asked for) and every default motion.
   const std::vector<TrainingGarment>& garments() const { return garments_; }
