@@ -6,8 +6,8 @@
 // The garments are posed from the motions in code (assets::make_default_motions, the gripper
 // motion for the towel), not from the bags, which only the ROS layer reads; the scenes' bags
 // hold the same motions.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -112,7 +112,8 @@ class SceneDriver {
       for (const auto& j : model.body->joints()) {
         const auto it = std::find(walk_.joint_names.begin(), walk_.joint_names.end(), j.name);
         if (it == walk_.joint_names.end()) {
-          throw Error(fmt::format("bench_newton: body joint '{}' is not in the walk motion", j.name));
+          throw Error(
+              fmt::format("bench_newton: body joint '{}' is not in the walk motion", j.name));
         }
         columns_.push_back(static_cast<int>(it - walk_.joint_names.begin()));
       }
@@ -291,7 +292,8 @@ int run(int argc, char** argv) {
   app.add_option("--budget", budget_s, "seconds; grids that would not fit get fewer steps or none");
   app.add_option("--linear-solver", linear_solver, "cholmod or ldlt")
       ->check(CLI::IsMember({"cholmod", "ldlt"}));
-  app.add_option("--threads", threads, "threads of the Hessian assembly")->check(CLI::PositiveNumber);
+  app.add_option("--threads", threads, "threads of the Hessian assembly")
+      ->check(CLI::PositiveNumber);
   app.add_option("--json", json_path, "JSON file to write");
   app.add_flag("-v,--verbose", verbose, "print every step");
   CLI11_PARSE(app, argc, argv);
@@ -346,9 +348,8 @@ int run(int argc, char** argv) {
       "OMP_NUM_THREADS {}; {} s total; load average {} (before), {} (after)\n",
       linear_solver, threads, blas_threads, omp_threads, static_cast<int>(elapsed()), load_before,
       load_after);
-  fmt::print("{:<14} {:>7} {:>6} {:>10} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n", "case",
-             "verts", "steps", "ms/step", "cpu ms", "solve ms", "iters", "proj", "factor",
-             "unconv");
+  fmt::print("{:<14} {:>7} {:>6} {:>10} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n", "case", "verts",
+             "steps", "ms/step", "cpu ms", "solve ms", "iters", "proj", "factor", "unconv");
   nlohmann::json j;
   j["linear_solver"] = linear_solver;
   j["assembly_threads"] = threads;
@@ -361,10 +362,11 @@ int run(int argc, char** argv) {
   j["grid_spacing_m"] = spacing;
   j["grid_dt_s"] = grid_dt;
   for (const auto& c : cases) {
-    fmt::print("{:<14} {:>7} {:>6} {:>10.1f} {:>10.1f} {:>10.1f} {:>7.1f} {:>7.1f} {:>7.1f} {:>7}\n",
-               c.name, c.vertices, c.steps, median(c.wall_ms), median(c.cpu_ms),
-               median(c.solve_ms), CaseResult::mean(c.iterations),
-               CaseResult::mean(c.projected), CaseResult::mean(c.factorizations), c.unconverged);
+    fmt::print(
+        "{:<14} {:>7} {:>6} {:>10.1f} {:>10.1f} {:>10.1f} {:>7.1f} {:>7.1f} {:>7.1f} {:>7}\n",
+        c.name, c.vertices, c.steps, median(c.wall_ms), median(c.cpu_ms), median(c.solve_ms),
+        CaseResult::mean(c.iterations), CaseResult::mean(c.projected),
+        CaseResult::mean(c.factorizations), c.unconverged);
     j["cases"].push_back({{"name", c.name},
                           {"kind", c.kind},
                           {"vertices", c.vertices},
