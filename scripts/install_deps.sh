@@ -22,7 +22,7 @@ packages=(
   libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
   libdiagnostic-updater-dev libdiagnostic-msgs-dev ros-diagnostic-msgs python3-diagnostic-msgs
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
-  rviz xvfb
+  rviz xvfb x11-apps netpbm
   # geometry, config, command line
   libassimp-dev libeigen3-dev libpng-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   # learning: libtorch (CPU) with a fast BLAS
