@@ -191,6 +191,11 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_cloth_node_inputs PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(test_cloth_node_inputs hood_cloth_ros hood_cloth_core)
   add_dependencies(test_cloth_node_inputs cloth_node)
+  add_rostest_gtest(test_cloth_node_network test/rostest/cloth_node_network.test
+                    test/rostest/test_cloth_node_network.cpp)
+  target_compile_options(test_cloth_node_network PRIVATE ${HOOD_WARNINGS})
+  target_compile_definitions(test_cloth_node_network PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(test_cloth_node_network hood_cloth_ros hood_cloth_core)
   add_rostest_gtest(test_trainer_node test/rostest/trainer_node.test
                     test/rostest/test_trainer_node.cpp)
   target_compile_options(test_trainer_node PRIVATE ${HOOD_WARNINGS})

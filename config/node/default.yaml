@@ -2,7 +2,10 @@
 # unknown keys are an error. Run-time knobs (material, physics, Newton) are dynamic_reconfigure
 # parameters in ~tuning (cfg/Cloth.cfg).
 scene: package://hood_cloth/config/scenes/default.yaml  # path or package:// URI
-solver: newton             # newton | network (not supported yet: fails at start-up) | "" (scene's)
+solver: newton             # newton (exact implicit reference) | network (trained HOOD) | "" (scene's)
+weights: ""                # network: the .safetensors model, path or package:// URI ("" = the
+                           # scene's solver.weights); checked at start-up
+threads: -1                # network: engine threads (0 = one per core, -1 = the scene's solver.threads)
 
 body:
   input: auto              # auto (from the scene's body type) | joint_states | body_mesh | tf

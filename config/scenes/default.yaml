@@ -11,3 +11,5 @@ body:
 garments:
   - file: package://hood_cloth/data/garments/skirt.yaml
 solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
+# The trained network instead (or hood_sim --solver network --weights MODEL):
+# solver: {type: network, weights: package://hood_cloth/models/default/model.safetensors, threads: 1}

@@ -265,6 +265,7 @@ std::string mannequin_urdf(const Mannequin& m, const std::vector<TriMesh>& meshe
   for (const auto& j : m.joints) x += fmt::format("       {:26} {}\n", j.name, j.positive);
   x += "-->\n";
   x += fmt::format("<robot name=\"{}\">\n", m.name);
+  x += "  <material name=\"mannequin_grey\"><color rgba=\"0.72 0.72 0.75 1\"/></material>\n";
   for (size_t i = 0; i < m.links.size(); ++i) {
     const auto& l = m.links[i];
     if (!l.has_geometry) {
@@ -293,6 +294,8 @@ std::string mannequin_urdf(const Mannequin& m, const std::vector<TriMesh>& meshe
       x += fmt::format("    <{}>\n", tag);
       x += "      <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n";
       x += fmt::format("      <geometry><mesh filename=\"{}\"/></geometry>\n", uri);
+      // A neutral colour: without one rviz draws the body red, which reads as an error.
+      if (std::string(tag) == "visual") x += "      <material name=\"mannequin_grey\"/>\n";
       x += fmt::format("    </{}>\n", tag);
     }
     x += "  </link>\n";

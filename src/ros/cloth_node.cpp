@@ -147,10 +147,11 @@ ClothNode::Impl::Impl(ros::NodeHandle nh_in, ros::NodeHandle pnh_in, const std::
                             g.cloth.num_vertices());
   }
   ROS_INFO(
-      "%s: scene '%s' (%s), body input %s, world frame '%s', dt %.1f ms, solver newton; "
+      "%s: scene '%s' (%s), body input %s, world frame '%s', dt %.1f ms, solver %s; "
       "outputs on %s/<garment>/{marker,mesh,points}",
       name.c_str(), model.config.name.c_str(), garments.c_str(), input_description.c_str(),
-      world_frame.c_str(), 1e3 * model.config.dt, nh.resolveName(params.output_ns).c_str());
+      world_frame.c_str(), 1e3 * model.config.dt, solver_description().c_str(),
+      nh.resolveName(params.output_ns).c_str());
   std::lock_guard<std::mutex> lock(mutex);
   update_subscription();
 }
@@ -169,15 +170,15 @@ void ClothNode::Impl::load_body_and_model() {
   }
   SceneConfig config = SceneConfig::load(scene_path);
 
-  // The solver switch. Only the Newton reference is wired into the node so far.
-  const std::string solver = params.solver.empty() ? config.solver : params.solver;
-  if (solver == "network") {
-    throw ParamError(
-        fmt::format("{}/solver: 'network' (scene {} solver.type '{}'): no network "
-                    "model support yet in cloth_node; use solver: newton",
-                    where, scene_path, config.solver));
+  // The solver: the node's parameters override the scene's solver.type and solver.weights
+  // (weights resolve like the scene parameter: package:// or against the working directory).
+  try {
+    override_solver(config, params.solver, params.weights, fs::current_path().string(),
+                    fmt::format("{}/solver, {}/weights", where, where));
+  } catch (const SceneError& e) {
+    throw ParamError(e.what());
   }
-  config.solver = solver;
+  if (params.threads >= 0) config.network.threads = params.threads;
 
   const std::string& type = config.body.type;
   input = params.body_input_auto ? (type == "urdf"            ? BodyInput::kJointStates

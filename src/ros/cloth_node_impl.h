@@ -113,6 +113,8 @@ struct ClothNode::Impl {
   // --- outputs and diagnostics (cloth_node_outputs.cpp)
   void publish(const ros::Time& stamp, double offset);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  /// "newton", or "network (<weights>, <n> engine thread(s))".
+  std::string solver_description() const;
 
   // --- services and dynamic_reconfigure (cloth_node_services.cpp)
   void setup_services();

@@ -8,6 +8,7 @@
 #include "cloth_node_impl.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/mesh/topology.h"
+#include "hood_cloth/model/engine.h"
 #include "hood_cloth/ros/msg_conversions.h"
 #include "hood_cloth/spatial/triangle_bvh.h"
 
@@ -93,6 +94,7 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
                       : !clock->started() ? "waiting for body frames"
                                           : "running");
   status.add("body input", input_description);
+  status.add("solver", solver_description());
   status.add("input frames per s", stats.inputs / window);
   status.add("steps per s", stats.steps / window);
   status.add("step time mean [ms]", stats.steps ? 1e3 * stats.step_seconds / stats.steps : 0.0);
@@ -126,9 +128,14 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
         x.rows() > 0 ? ((x - state.x_prev[g]) / model.config.dt).rowwise().norm().maxCoeff() : 0.0;
     unconverged = unconverged || (state.frame > 0 && !r.newton.converged);
     status.add(name_g + ": energy [J]", r.newton.energy.total());
-    status.add(name_g + ": Newton iterations", r.newton.iterations);
-    status.add(name_g + ": converged",
-               state.frame > 0 ? (r.newton.converged ? "yes" : "no") : "no step yet");
+    if (model.network) {
+      // How far the prediction is from the implicit step's optimum (0 there).
+      status.add(name_g + ": potential gradient at the prediction [J/m]", r.newton.gradient_norm);
+    } else {
+      status.add(name_g + ": Newton iterations", r.newton.iterations);
+      status.add(name_g + ": converged",
+                 state.frame > 0 ? (r.newton.converged ? "yes" : "no") : "no step yet");
+    }
     status.add(name_g + ": vertices inside the body [%]",
                x.rows() > 0 ? 100.0 * static_cast<double>(inside) / x.rows() : 0.0);
     status.add(name_g + ": max penetration [mm]", 1e3 * r.max_penetration);
@@ -158,6 +165,13 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
   }
   stats = NodeStats();  // counters are per diagnostics window
   stats_since = now;
+}
+
+std::string ClothNode::Impl::solver_description() const {
+  if (!model.network) return "newton";
+  const int threads =
+      sim && sim->engine() ? sim->engine()->stats().threads : model.config.network.threads;
+  return fmt::format("network ({}, {} engine thread(s))", model.config.network.weights, threads);
 }
 
 }  // namespace hood_cloth

@@ -121,7 +121,7 @@ const char* to_string(BodyInput input) {
 
 NodeParams NodeParams::from_xmlrpc(const XmlRpc::XmlRpcValue& ns, const std::string& where) {
   NodeParams p;
-  const Section top(ns, where, {"scene", "solver", "body", "time", "output"},
+  const Section top(ns, where, {"scene", "solver", "weights", "threads", "body", "time", "output"},
                     {"tuning", "diagnostic_period"});
   top.read("scene", p.scene);
   if (p.scene.empty()) top.fail("scene", "required: the scene YAML (path or package:// URI)");
@@ -130,6 +130,8 @@ NodeParams NodeParams::from_xmlrpc(const XmlRpc::XmlRpcValue& ns, const std::str
     top.fail("solver",
              fmt::format("'{}' is not one of newton, network (or empty: the scene's)", p.solver));
   }
+  top.read("weights", p.weights);
+  top.read("threads", p.threads, -1, 1024);
 
   const Section body =
       top.sub("body", {"input", "urdf_param", "joint_states_topic", "mesh_topic", "world_frame",

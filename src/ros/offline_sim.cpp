@@ -37,7 +37,10 @@ struct GarmentStats {
   long steps = 0, nan_steps = 0, unconverged = 0;
   double iterations = 0, max_iterations = 0, seconds = 0;
   double max_penetration = 0, max_strain = 0, worst_relative_residual = 0;
+  double energy = 0, gradient_norm = 0;  // sums over the steps (J, J/m)
   void add(const GarmentStepReport& r) {
+    energy += r.newton.energy.total();
+    gradient_norm += r.newton.gradient_norm;
     ++steps;
     nan_steps += r.finite ? 0 : 1;
     unconverged += r.newton.converged ? 0 : 1;
@@ -57,8 +60,13 @@ struct GarmentStats {
 
 int run_offline_simulation(const OfflineSimOptions& options) {
   const auto t_start = Clock::now();
-  const SceneConfig config = SceneConfig::load(options.scene);
+  SceneConfig config = SceneConfig::load(options.scene);
+  if (!options.solver.empty() || !options.weights.empty()) {
+    override_solver(config, options.solver, options.weights, fs::current_path().string(),
+                    "hood_sim --solver/--weights");
+  }
   const SceneModel model = SceneModel::build(config);
+  const bool network = config.solver == "network";
 
   // The body motion: joint states (URDF) or the scene's mesh sequence timing.
   JointMotion motion;
@@ -164,31 +172,48 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   summary["motion"] = motion_path;
   summary["output"] = options.output;
   summary["solver"] = config.solver;
+  if (network) summary["weights"] = config.network.weights;
   summary["dt"] = dt;
   summary["input_frames"] = total;
   summary["steps"] = state.frame;
   summary["wall_seconds"] = wall;
   int failures = 0;
-  fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10} {:>9} {:>8} {:>5}\n", "garment", "verts", "steps",
-             "iters", "ms/step", "max pen", "strain", "NaN");
+  if (network) {
+    fmt::print("solver network: {} ({} engine thread(s)); ms/step is the batch's prediction\n",
+               config.network.weights, config.network.threads);
+  } else {
+    fmt::print("solver newton\n");
+  }
+  fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10} {:>9} {:>8} {:>5} {:>11}\n", "garment", "verts",
+             "steps", "iters", "ms/step", "max pen", "strain", "NaN", "energy J");
   for (size_t g = 0; g < stats.size(); ++g) {
     const auto& s = stats[g];
     const auto& name = model.garments[g].name;
     const double mean_iters = s.steps ? s.iterations / s.steps : 0.0;
     const double ms = s.steps ? 1e3 * s.seconds / s.steps : 0.0;
-    summary["garments"][name] = {{"vertices", model.garments[g].cloth.num_vertices()},
-                                 {"steps", s.steps},
-                                 {"mean_newton_iterations", mean_iters},
-                                 {"max_newton_iterations", s.max_iterations},
-                                 {"unconverged_steps", s.unconverged},
-                                 {"worst_relative_residual", s.worst_relative_residual},
-                                 {"mean_step_ms", ms},
-                                 {"max_penetration_m", s.max_penetration},
-                                 {"max_edge_strain", s.max_strain},
-                                 {"nan_steps", s.nan_steps}};
-    fmt::print("{:<12} {:>6} {:>6} {:>6.1f} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>5}\n", name,
-               model.garments[g].cloth.num_vertices(), s.steps, mean_iters, ms,
-               1e3 * s.max_penetration, 100 * s.max_strain, s.nan_steps);
+    auto& out = summary["garments"][name];
+    out = {{"vertices", model.garments[g].cloth.num_vertices()},
+           {"steps", s.steps},
+           {"mean_step_ms", ms},
+           {"mean_energy_j", s.steps ? s.energy / s.steps : 0.0},
+           {"max_penetration_m", s.max_penetration},
+           {"max_edge_strain", s.max_strain},
+           {"nan_steps", s.nan_steps}};
+    if (network) {
+      // The batch's prediction time (shared by the garments), and how far the predictions are
+      // from the implicit step's optimum (the potential's gradient over the free DOFs).
+      out["mean_gradient_norm"] = s.steps ? s.gradient_norm / s.steps : 0.0;
+    } else {
+      out["mean_newton_iterations"] = mean_iters;
+      out["max_newton_iterations"] = s.max_iterations;
+      out["unconverged_steps"] = s.unconverged;
+      out["worst_relative_residual"] = s.worst_relative_residual;
+    }
+    fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>5} {:>11.4g}\n", name,
+               model.garments[g].cloth.num_vertices(), s.steps,
+               network ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms,
+               1e3 * s.max_penetration, 100 * s.max_strain, s.nan_steps,
+               s.steps ? s.energy / s.steps : 0.0);
     failures += s.nan_steps > 0;
   }
   if (!options.summary.empty()) {

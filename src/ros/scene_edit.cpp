@@ -116,6 +116,7 @@ void attach_pin_set(SceneModel& model, int garment, PinSet pin) {
   gc.pins.push_back({pin.name, model.frame_names[static_cast<size_t>(pin.frame)], pin.vertices});
   g.pins = std::move(pins);
   g.cloth = std::move(cloth);
+  build_garment_graph(model, garment);  // the network sees the new pinned vertices
 }
 
 void detach_pin_set(SceneModel& model, int garment, const std::string& name) {
@@ -138,6 +139,7 @@ void detach_pin_set(SceneModel& model, int garment, const std::string& name) {
                     config_pins.end());
   g.pins = std::move(pins);
   g.cloth = std::move(cloth);
+  build_garment_graph(model, garment);
 }
 
 void set_garment_material(SceneModel& model, int garment, const Material& material) {

@@ -243,10 +243,12 @@ SceneConfig SceneConfig::load(const std::string& path) {
   if (root["solver"]) {
     const auto& s = root["solver"];
     const auto w = top.sub("solver");
-    check_keys(
-        s, w,
-        {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search"});
+    check_keys(s, w,
+               {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
+                "max_line_search", "weights", "threads"});
     read_opt(s, "type", w, cfg.solver);
+    if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
+    read_opt(s, "threads", w, cfg.network.threads);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
@@ -317,6 +319,43 @@ void SceneConfig::validate() const {
   if (solver != "newton" && solver != "network") {
     top.sub("solver.type").fail(fmt::format("'{}' is not one of newton, network", solver));
   }
+  if (network.threads < 0) {
+    top.sub("solver.threads")
+        .fail(fmt::format("{} is negative (0: one per hardware thread)", network.threads));
+  }
+  if (solver == "network") {
+    const auto ww = top.sub("solver.weights");
+    if (network.weights.empty())
+      ww.fail("the network solver needs 'weights' (a .safetensors model: path or package:// URI)");
+    if (!fs::is_regular_file(network.weights))
+      ww.fail(fmt::format("file not found: {}", network.weights));
+  }
+}
+
+void override_solver(SceneConfig& config, const std::string& solver, const std::string& weights,
+                     const std::string& base_dir, const std::string& where) {
+  if (!solver.empty()) {
+    if (solver != "newton" && solver != "network") {
+      throw SceneError(fmt::format("{}: solver '{}' is not one of newton, network", where, solver));
+    }
+    config.solver = solver;
+  }
+  if (!weights.empty()) {
+    std::map<std::string, std::string> packages;
+    if (!config.package_root.empty()) packages["hood_cloth"] = config.package_root;
+    try {
+      config.network.weights = ResourceResolver(base_dir, packages).resolve(weights);
+    } catch (const Error& e) {
+      throw SceneError(fmt::format("{}: {}", where, e.what()));
+    }
+  }
+  if (config.solver == "network" && config.network.weights.empty()) {
+    throw SceneError(
+        fmt::format("{}: the network solver needs a model (.safetensors), and the scene {} has no "
+                    "solver.weights",
+                    where, config.path));
+  }
+  config.validate();
 }
 
 }  // namespace hood_cloth

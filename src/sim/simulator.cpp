@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "hood_cloth/mesh/mesh.h"
+#include "hood_cloth/model/engine.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;
@@ -73,7 +75,48 @@ SceneModel SceneModel::build(const SceneConfig& config) {
     garment.cloth = ClothModel::build(mesh, gc.material, pinned);
     model.garments.push_back(std::move(garment));
   }
+
+  if (config.solver == "network") {
+    const std::string where = fmt::format("{}: solver.weights", config.path);
+    try {
+      model.network = std::make_shared<const ModelData>(load_model(config.network.weights));
+    } catch (const Error& e) {
+      throw SceneError(fmt::format("{}: {}", where, e.what()));
+    }
+    if (!model.network->normalizers.frozen()) {
+      throw SceneError(fmt::format(
+          "{}: {}: the feature normalisers are not frozen (a model saved during the training "
+          "warm-up cannot be run)",
+          where, config.network.weights));
+    }
+    for (size_t g = 0; g < model.garments.size(); ++g) {
+      build_garment_graph(model, static_cast<int>(g));
+    }
+  }
   return model;
+}
+
+void build_garment_graph(SceneModel& model, int garment) {
+  if (garment < 0 || garment >= static_cast<int>(model.garments.size())) {
+    throw Error(fmt::format("build_garment_graph: garment index {} out of range ({} garments)",
+                            garment, model.garments.size()));
+  }
+  if (!model.network) return;
+  auto& g = model.garments[static_cast<size_t>(garment)];
+  const NetworkConfig& net = model.network->config;
+  try {
+    g.graph = GarmentGraph::build(TriMesh{g.cloth.rest, g.cloth.faces}, g.cloth.pinned,
+                                  net.num_coarse_levels, g.name);
+  } catch (const Error& e) {
+    throw SceneError(fmt::format("{}: garment '{}': the network's graph: {}", model.config.path,
+                                 g.name, e.what()));
+  }
+  if (g.graph.hierarchy.num_levels() < net.num_levels()) {
+    throw SceneError(fmt::format(
+        "{}: garment '{}': its graph has {} hierarchy levels, the network ({}) needs {}",
+        model.config.path, g.name, g.graph.hierarchy.num_levels(), model.config.network.weights,
+        net.num_levels()));
+  }
 }
 
 int SceneModel::frame_index(const std::string& name) const {
@@ -118,11 +161,30 @@ Simulator::Simulator(const SceneModel& model) : model_(model) {
         std::make_unique<IncrementalPotential>(model.garments[g].cloth, model.config.physics);
     work_[g].solver = NewtonSolver(model.config.newton);
   }
+  if (model.config.solver == "network") {
+    const std::string where = fmt::format("{}: solver.weights", model.config.path);
+    if (!model.network) {
+      throw SceneError(
+          fmt::format("{}: the network solver needs the model read by SceneModel::build", where));
+    }
+    EngineOptions options;
+    options.threads = model.config.network.threads;
+    try {
+      engine_ = std::make_unique<InferenceEngine>(*model.network, options);
+    } catch (const Error& e) {
+      throw SceneError(fmt::format("{}: {}: {}", where, model.config.network.weights, e.what()));
+    }
+    net_inputs_.resize(model.garments.size());
+    net_out_.resize(model.garments.size());
+  }
 }
+
+Simulator::~Simulator() = default;
 
 void Simulator::reset(SceneState& state) const {
   state = SceneState();
   state.body = rest_frame(model_);
+  state.body_prev = state.body.body;
   for (const auto& g : model_.garments) {
     state.x_prev.push_back(g.cloth.rest);
     state.x_curr.push_back(g.cloth.rest);
@@ -151,10 +213,11 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     }
   }
   const double dt = model_.config.dt;
+  // Pin targets at t+1 and the potential of every garment: Newton minimises it, the network's
+  // prediction is measured with it.
   for (size_t g = 0; g < model_.garments.size(); ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
-    const Points& x_prev = state.x_prev[g];
     const Points& x_curr = state.x_curr[g];
     w.pin_targets = x_curr;
     for (const auto& pin : garment.pins) {
@@ -164,8 +227,9 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
             (frame * Vec3(pin.local.row(static_cast<Eigen::Index>(i)).transpose())).transpose();
       }
     }
-    StepInputs inputs;
-    inputs.x_prev = &x_prev;
+    StepInputs& inputs = w.inputs;
+    inputs = StepInputs();
+    inputs.x_prev = &state.x_prev[g];
     inputs.x_curr = &x_curr;
     inputs.pin_targets = &w.pin_targets;
     inputs.dt = dt;
@@ -176,9 +240,21 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       inputs.body.bvh_at_t = &bvh_curr_;
     }
     w.potential->prepare(inputs);
-    w.x_next = 2.0 * x_curr - x_prev;  // coasting: the natural first guess of an implicit step
+  }
+  if (engine_) {
+    predict_network(state, next, has_body);
+  } else {
+    for (size_t g = 0; g < model_.garments.size(); ++g) {
+      auto& w = work_[g];
+      // Coasting: the natural first guess of an implicit step.
+      w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
+      state.last_reports[g].newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+    }
+  }
+  for (size_t g = 0; g < model_.garments.size(); ++g) {
+    const auto& garment = model_.garments[g];
+    auto& w = work_[g];
     auto& report = state.last_reports[g];
-    report.newton = w.solver.solve(*w.potential, inputs, w.x_next);
     report.finite = w.x_next.allFinite();
     report.max_edge_strain = max_edge_strain(garment.cloth, w.x_next);
     report.max_penetration =
@@ -188,9 +264,64 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     state.x_curr[g].swap(w.x_next);
   }
   if (has_body) std::swap(bvh_curr_, bvh_next_);
+  state.body_prev = state.body.body;  // same size after the first step: no allocation
   state.body = next;
   state.time = next.time;
   ++state.frame;
+}
+
+void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool has_body) {
+  const auto start = std::chrono::steady_clock::now();
+  const NetworkConfig& net = engine_->config();
+  if (has_body) {
+    // The body at t: area-weighted vertex normals and the point grid of the body edges.
+    vertex_normals(state.body.body, model_.body_faces, body_normals_);
+    if (!grid_built_ || body_grid_.num_points() != state.body.body.rows()) {
+      body_grid_ = PointGrid(state.body.body, net.body_edge_radius);
+      grid_built_ = true;
+    } else {
+      body_grid_.update(state.body.body);
+    }
+  }
+  // A state from before body_prev existed (or of another body size): the body at rest in time.
+  const bool has_prev = state.body_prev.rows() == state.body.body.rows();
+  for (size_t g = 0; g < model_.garments.size(); ++g) {
+    const auto& garment = model_.garments[g];
+    GarmentStepInput& in = net_inputs_[g];
+    in = GarmentStepInput();
+    in.graph = &garment.graph;
+    in.x_prev = &state.x_prev[g];
+    in.x_curr = &state.x_curr[g];
+    in.pin_targets = &work_[g].pin_targets;
+    in.mass = &garment.cloth.mass;
+    in.material = garment.cloth.material;
+    in.dt = model_.config.dt;
+    if (has_body) {
+      in.body_prev = has_prev ? &state.body_prev : &state.body.body;
+      in.body_curr = &state.body.body;
+      in.body_next = &next.body;
+      in.body_normals = &body_normals_;
+      in.body_grid = &body_grid_;
+    }
+  }
+  engine_->predict(net_inputs_, &net_out_);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (size_t g = 0; g < model_.garments.size(); ++g) {
+    auto& w = work_[g];
+    w.x_next = net_out_[g];  // same size after the first step: no allocation
+    NewtonReport& r = state.last_reports[g].newton;
+    r = NewtonReport();
+    r.seconds = seconds;
+    r.converged = true;
+    if (!w.x_next.allFinite()) continue;  // reported as not finite by step()
+    w.potential->value(w.x_next, &r.energy);
+    w.potential->gradient(w.x_next, gradient_);
+    double squared = gradient_.squaredNorm();
+    for (int v : model_.garments[g].cloth.pinned)
+      squared -= gradient_.segment<3>(3 * v).squaredNorm();
+    r.gradient_norm = std::sqrt(std::max(0.0, squared));
+  }
 }
 
 double max_edge_strain(const ClothModel& cloth, const Points& x) {

@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", o.output, "garment bag to write")->required();
   app.add_option("-s,--summary", o.summary, "JSON summary to write");
   app.add_option("-n,--max-frames", o.max_frames, "stop after this many input frames");
+  app.add_option("--solver", o.solver, "newton | network (default: the scene's solver.type)")
+      ->check(CLI::IsMember({"newton", "network"}));
+  app.add_option("--weights", o.weights, "network model .safetensors (default: the scene's)");
   app.add_flag("!--no-progress", o.progress, "no progress bar");
   CLI11_PARSE(app, argc, argv);
   try {

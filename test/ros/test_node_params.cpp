@@ -33,6 +33,24 @@ TEST(NodeParams, DefaultsFromTheSceneAlone) {
   EXPECT_EQ(p.lead_in_steps, 0);
 }
 
+TEST(NodeParams, ReadsTheNetworkSolversModelAndThreads) {
+  XmlRpc::XmlRpcValue v = minimal();
+  v["solver"] = "network";
+  v["weights"] = "package://hood_cloth/models/default/model.safetensors";
+  v["threads"] = 2;
+  const NodeParams p = NodeParams::from_xmlrpc(v, "/cloth_node");
+  EXPECT_EQ(p.solver, "network");
+  EXPECT_EQ(p.weights, "package://hood_cloth/models/default/model.safetensors");
+  EXPECT_EQ(p.threads, 2);
+  EXPECT_EQ(NodeParams::from_xmlrpc(minimal(), "/cloth_node").threads, -1);  // the scene's
+  v["threads"] = -2;
+  EXPECT_NE(error_of(v).find("/cloth_node/threads"), std::string::npos) << error_of(v);
+  v["threads"] = 1;
+  v["weights"] = 3;
+  EXPECT_NE(error_of(v).find("/cloth_node/weights: expected a string"), std::string::npos)
+      << error_of(v);
+}
+
 TEST(NodeParams, ReadsEverySection) {
   XmlRpc::XmlRpcValue v = minimal();
   v["solver"] = "newton";

@@ -680,9 +680,12 @@ class StartUp : public ::testing::Test {
   }
 };
 
-TEST_F(StartUp, NetworkSolverIsNotSupportedYet) {
+TEST_F(StartUp, NetworkSolverNeedsWeights) {
+  // The scene's solver is Newton (no solver.weights) and no `weights` parameter is given.
+  // cloth_node_network.test runs the node with the network solver.
   const std::string e = error_of({{"scene", scene()}, {"solver", XmlRpc::XmlRpcValue("network")}});
-  EXPECT_NE(e.find("no network model support yet"), std::string::npos) << e;
+  EXPECT_NE(e.find("/startup_check/weights"), std::string::npos) << e;
+  EXPECT_NE(e.find("needs a model"), std::string::npos) << e;
 }
 
 TEST_F(StartUp, BadParametersAreNamed) {

@@ -27,8 +27,11 @@ enum class BodyInput {
 const char* to_string(BodyInput input);
 
 struct NodeParams {
-  std::string scene;            ///< scene YAML: path or package:// URI (required)
-  std::string solver;           ///< "newton" or "network"; "" = the scene's solver.type
+  std::string scene;   ///< scene YAML: path or package:// URI (required)
+  std::string solver;  ///< "newton" or "network"; "" = the scene's solver.type
+  /// Network model (.safetensors: path or package:// URI); "" = the scene's solver.weights.
+  std::string weights;
+  int threads = -1;  ///< network engine threads (0: one per hardware thread); -1 = the scene's
   bool body_input_auto = true;  ///< body.input: auto (from the scene's body type)
   BodyInput body_input = BodyInput::kJointStates;
   /// Parameter holding the URDF (robot_description); "" = the scene's body.urdf file.

@@ -31,14 +31,15 @@ int garment_index(const SceneModel& model, const std::string& name);
 int add_external_frame(SceneModel& model, const std::string& name, const Isometry& rest_pose);
 
 /// Adds pin set `pin` (frame index, vertices, offsets `local` in that frame) to garment
-/// `garment` and rebuilds its cloth model with the union of the pinned vertices. Throws Error
+/// `garment` and rebuilds its cloth model with the union of the pinned vertices (and its network
+/// graph, with the network solver). Throws Error
 /// naming the garment and set on a bad garment or frame index, an empty or duplicate set name,
 /// no vertices, out-of-range vertices, or offsets of the wrong size; the model is unchanged then.
 void attach_pin_set(SceneModel& model, int garment, PinSet pin);
 
-/// Removes pin set `name` from garment `garment` and rebuilds its cloth model; those vertices
-/// move freely from the next step on (unless another set pins them). Throws Error naming the
-/// garment when there is no such set; the model is unchanged then.
+/// Removes pin set `name` from garment `garment` and rebuilds its cloth model (and network
+/// graph); those vertices move freely from the next step on (unless another set pins them).
+/// Throws Error naming the garment when there is no such set; the model is unchanged then.
 void detach_pin_set(SceneModel& model, int garment, const std::string& name);
 
 /// Sets the material of garment `garment` (cloth model rebuilt: masses and bending weights

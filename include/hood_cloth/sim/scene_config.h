@@ -54,6 +54,12 @@ struct ExternalFrameConfig {
   Isometry rest_pose = Isometry::Identity();  ///< world -> frame in the rest configuration
 };
 
+/// The `network` solver: a trained HOOD network (model_file.h) in place of the Newton solve.
+struct NetworkSolverConfig {
+  std::string weights;  ///< absolute path of the .safetensors model ("" none)
+  int threads = 1;      ///< engine threads, the caller's included (0: one per hardware thread)
+};
+
 struct SceneConfig {
   std::string name;
   std::string path;          ///< the YAML file this was read from
@@ -65,15 +71,28 @@ struct SceneConfig {
   std::string frames_motion;  ///< absolute path of a bag with /tf for `frames` ("" none)
   PhysicsParams physics;
   std::string solver = "newton";  ///< "newton" (the reference) or "network"
-  NewtonOptions newton;
+  NewtonOptions newton;           ///< solver.* of the Newton solver
+  NetworkSolverConfig network;    ///< solver.weights, solver.threads of the network solver
 
   /// Reads and validates a scene file. Relative paths resolve against the file's folder,
   /// package://hood_cloth/... against the package root. Garments may be given inline or as
   /// `file: other.yaml` holding the same keys. Throws SceneError naming the file and key.
   static SceneConfig load(const std::string& path);
-  /// Throws SceneError naming the file and the bad value.
+  /// Throws SceneError naming the file and the bad value; for the network solver also when
+  /// solver.weights is not given or names no existing file (the model itself is read and
+  /// checked by SceneModel::build).
   void validate() const;
 };
+
+/// Overrides the scene's solver from outside the scene file (a command-line option, a node
+/// parameter): `solver` ("newton" or "network"; "" keeps config.solver) and the network's
+/// `weights` (path relative to `base_dir`, absolute, or package://hood_cloth/...; "" keeps
+/// config.network.weights), then validates the result. `where` names the source of the
+/// override in errors (e.g. "hood_sim --weights"). Throws SceneError naming `where` for an
+/// unknown solver, weights that do not resolve to a file, or the network solver without
+/// weights; and as validate() does.
+void override_solver(SceneConfig& config, const std::string& solver, const std::string& weights,
+                     const std::string& base_dir, const std::string& where);
 
 /// Walks up from `path` to the first folder holding a package.xml; "" when none.
 std::string find_package_root(const std::string& path);

@@ -1,6 +1,8 @@
 // The simulation of a scene, step by step: an immutable SceneModel, a mutable SceneState, and
 // step(model, state, next body frame). The same step serves the node, the offline command, the
-// evaluation and the benchmarks.
+// evaluation and the benchmarks. Two solvers (the scene's solver.type): "newton", the exact
+// implicit step (Newton on the incremental potential), and "network", a trained HOOD network
+// run by the float32 InferenceEngine (no libtorch), all garments of a step in one batch.
 #pragma once
 
 #include <memory>
@@ -10,11 +12,15 @@
 
 #include "hood_cloth/body/body_model.h"
 #include "hood_cloth/body/motion.h"
+#include "hood_cloth/model/graph_inputs.h"
+#include "hood_cloth/model/model_file.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/sim/scene_config.h"
 
 namespace hood_cloth {
+
+class InferenceEngine;
 
 /// A pin set resolved against the scene: the frame it follows and the vertices' offsets in it.
 struct PinSet {
@@ -28,6 +34,10 @@ struct GarmentModel {
   std::string name;
   ClothModel cloth;
   std::vector<PinSet> pins;
+  /// The network's graph of the garment (rest mesh, pinned vertices, the model's coarse
+  /// levels); network solver only (empty for Newton). Rebuild it with build_garment_graph()
+  /// after changing the pins.
+  GarmentGraph graph;
 };
 
 /// Everything about a scene that does not change during a run.
@@ -38,12 +48,19 @@ struct SceneModel {
   Triangles body_faces;  ///< faces of the body mesh (URDF or mesh sequence)
   Points body_rest;      ///< the body in the rest configuration (world, m)
   std::vector<GarmentModel> garments;
+  /// The trained network of the network solver (read from config.network.weights); null for
+  /// Newton. Shared: copies of the model share the (immutable) weights.
+  std::shared_ptr<const ModelData> network;
   /// Frames pins may follow: first the body links (same order as body->link_names()), then the
   /// scene's external frames.
   std::vector<std::string> frame_names;
   int num_body_links = 0;
 
-  /// Loads meshes and URDF, builds the cloth models and resolves the pins. Throws Error.
+  /// Loads meshes and URDF, builds the cloth models and resolves the pins; for the network
+  /// solver also reads the model (config.network.weights) and builds every garment's graph.
+  /// Throws Error; SceneError naming the scene file and `solver.weights` with the model file's
+  /// problem (ModelError / SafetensorsError message) when the model cannot be read, its
+  /// normalisers are not frozen, or a garment graph does not fit it.
   static SceneModel build(const SceneConfig& config);
   /// Index of a frame in frame_names, or -1.
   int frame_index(const std::string& name) const;
@@ -56,6 +73,12 @@ struct BodyFrame {
   std::vector<Isometry> frames;  ///< one per SceneModel::frame_names
 };
 
+/// Rebuilds garment `garment`'s network graph from its cloth model (rest mesh, pinned vertices)
+/// with the network's coarse levels; does nothing without a network. Call after changing the
+/// garment's pins. Throws SceneError naming the garment when the graph cannot be built, Error on
+/// an index out of range.
+void build_garment_graph(SceneModel& model, int garment);
+
 /// Builds the rest configuration's BodyFrame (body at rest, frames at their rest poses).
 BodyFrame rest_frame(const SceneModel& model);
 /// Poses a URDF body with joint positions `q` (in the body's joint order) and root pose; the
@@ -65,6 +88,10 @@ void pose_body_frame(const SceneModel& model, const Eigen::VectorXd& q, const Is
 
 /// Per-garment result of one step.
 struct GarmentStepReport {
+  /// Newton: the solve's report. Network: energy (IncrementalPotential terms at the prediction,
+  /// J), gradient_norm (J/m, free DOFs: how far the prediction is from the implicit step's
+  /// optimum), seconds (wall time of the step's batched prediction, shared by its garments) and
+  /// converged (true); iterations 0.
   NewtonReport newton;
   double max_penetration = 0;  ///< m, deepest garment vertex inside the body (>= 0)
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
@@ -76,31 +103,55 @@ struct SceneState {
   double time = 0;
   int frame = 0;                       ///< steps taken
   BodyFrame body;                      ///< the current body frame
+  Points body_prev;                    ///< the body at the previous step (world, m)
   std::vector<Points> x_prev, x_curr;  ///< per garment, m
   std::vector<GarmentStepReport> last_reports;
 };
 
-/// Owns the per-garment solvers and scratch buffers (allocated once).
+/// Owns the per-garment solvers and scratch buffers (allocated once; with the network solver
+/// also the InferenceEngine, whose workspace grows on the first step and is then reused).
 class Simulator {
  public:
+  /// Holds a reference to `model` (which must outlive it). With the network solver, starts an
+  /// InferenceEngine on model.network (config.network.threads). Throws SceneError naming
+  /// solver.weights when the engine rejects the model; PhysicsError on invalid physics.
   explicit Simulator(const SceneModel& model);
-  /// Garments at rest, body in its rest configuration, zero velocity.
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+  /// Garments at rest, body in its rest configuration (at t and t-1), zero velocity.
   void reset(SceneState& state) const;
-  /// Advances every garment by one implicit step from state.body to `next` (next.time - state
-  /// time is the step's dt when positive, else the scene's dt). Throws Error on size mismatch.
+  /// Advances every garment by one step of the scene's config.dt (s) from state.body to `next`
+  /// (next.time is only recorded as the new state.time): Newton's implicit step per garment, or
+  /// the network's prediction for all garments in one batch (x_{t-1}, x_t, pin targets at
+  /// t+1, lumped masses, materials, dt, the body at t-1, t, t+1). Fills state.last_reports.
+  /// Throws Error on a frame-count or body-size mismatch; ModelError when the network rejects
+  /// the inputs.
   void step(SceneState& state, const BodyFrame& next);
   const SceneModel& model() const { return model_; }
+  /// The network solver's engine (its statistics); null with the Newton solver.
+  const InferenceEngine* engine() const { return engine_.get(); }
 
  private:
   const SceneModel& model_;
   struct GarmentWork {
     std::unique_ptr<IncrementalPotential> potential;
     NewtonSolver solver;
+    StepInputs inputs;  // of the current step (the potential points into them)
     Points x_next, pin_targets;
   };
   std::vector<GarmentWork> work_;
   TriangleBVH bvh_curr_, bvh_next_;  // body at t and at t+1; swapped after each step
   bool bvh_built_ = false;
+  // Network solver: the engine, its inputs and outputs, the body's normals and point grid at t.
+  std::unique_ptr<InferenceEngine> engine_;
+  std::vector<GarmentStepInput> net_inputs_;
+  std::vector<Points> net_out_;
+  Points body_normals_;
+  PointGrid body_grid_;
+  bool grid_built_ = false;
+  Eigen::VectorXd gradient_;
+  void predict_network(SceneState& state, const BodyFrame& next, bool has_body);
 };
 
 /// Measures of a garment configuration against the body and its rest shape.

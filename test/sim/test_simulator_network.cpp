@@ -1,0 +1,395 @@
+// The network solver of the simulator: a scene with `solver: {type: network, weights: ...}` on a
+// small random model (test/common/random_model.h; no trained model needed) steps without NaN,
+// gives exactly what InferenceEngine::predict gives on the same inputs, and reports the
+// potential at its prediction; bad weights fail at load naming the file and key.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <new>
+#include <sstream>
+
+#include "../common/random_model.h"
+#include "../common/temp_dir.h"
+#include "hood_cloth/mesh/topology.h"
+#include "hood_cloth/model/engine.h"
+#include "hood_cloth/sim/simulator.h"
+
+// Heap allocations of this test binary, counted so that a test can check a step allocates
+// nothing (as test/model/test_engine.cpp does for the engine).
+static std::atomic<std::int64_t> g_allocations{0};
+
+// GCC 12 takes a replaced operator delete calling free() for a mismatch (a false positive).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace hood_cloth {
+namespace {
+
+using testing::TempDir;
+
+// An nx x ny grid (spacing h, m) at height z0 as OBJ text, counter-clockwise seen from +z.
+std::string grid_obj(int nx, int ny, double h, double z0) {
+  std::ostringstream obj;
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) obj << "v " << i * h << " " << j * h << " " << z0 << "\n";
+  }
+  for (int j = 0; j + 1 < ny; ++j) {
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i + 1, b = a + 1, c = a + nx, d = c + 1;  // 1-based
+      obj << "f " << a << " " << b << " " << d << "\nf " << a << " " << d << " " << c << "\n";
+    }
+  }
+  return obj.str();
+}
+
+// A flat nx x ny body patch (spacing h) at z = 0, counter-clockwise seen from +z.
+TriMesh body_patch(int nx, int ny, double h) {
+  TriMesh m;
+  m.vertices.resize(nx * ny, 3);
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << i * h, j * h, 0.0;
+  }
+  m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < ny; ++j) {
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
+      m.faces.row(f++) << a, b, d;
+      m.faces.row(f++) << a, d, c;
+    }
+  }
+  return m;
+}
+
+// Two garments (a 9 x 9 cloth 1 cm above a body patch, pinned at a corner to the frame `hand`,
+// and a 6 x 4 strip away from the body, pinned to nothing) with the network solver.
+struct NetworkScene {
+  TempDir dir;
+  std::string weights, scene;
+  explicit NetworkScene(const std::string& solver_extra = "") {
+    dir.write("cloth.obj", grid_obj(9, 9, 0.02, 0.012));
+    dir.write("strip.obj", grid_obj(6, 4, 0.03, 0.5));
+    weights = dir.file("model.safetensors");
+    save_model(testing::random_model(testing::small_network_config()), weights);
+    scene = dir.write("scene.yaml",
+                      "name: net\n"
+                      "dt: 0.0333333333333333\n"
+                      "frames:\n  - {name: hand, rest_pose: {xyz: [0, 0, 0.012]}}\n"
+                      "garments:\n"
+                      "  - name: cloth\n    mesh: cloth.obj\n"
+                      "    pins: [{name: corner, frame: hand, vertices: [0]}]\n"
+                      "  - name: strip\n    mesh: strip.obj\n"
+                      "    material: {area_density: 0.3, bending: 1.0e-6}\n"
+                      "solver: {type: network, weights: model.safetensors" +
+                          solver_extra + "}\n");
+  }
+};
+
+// The scene's model with a body patch under the cloth (a body-less scene given a body mesh).
+SceneModel model_with_body(const SceneConfig& config) {
+  SceneModel model = SceneModel::build(config);
+  const TriMesh body = body_patch(4, 7, 0.03);
+  model.body_faces = body.faces;
+  model.body_rest = body.vertices;
+  return model;
+}
+
+// Body frame k: the patch sliding along x and sinking a little, the hand moving up.
+BodyFrame frame_at(const SceneModel& model, int k) {
+  BodyFrame f = rest_frame(model);
+  f.time = k * model.config.dt;
+  f.body.col(0).array() += 0.001 * k;
+  f.body.col(2).array() -= 0.0005 * k;
+  f.frames.back().translation() += Vec3(0.0, 0.0, 0.002 * k);
+  return f;
+}
+
+std::string scene_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no SceneError";
+  return "";
+}
+
+TEST(NetworkSolver, LoadsTheModelAndBuildsAGraphPerGarment) {
+  const NetworkScene s(", threads: 1");
+  const SceneConfig config = SceneConfig::load(s.scene);
+  EXPECT_EQ(config.solver, "network");
+  EXPECT_EQ(config.network.weights, s.weights);  // resolved against the scene's folder
+  EXPECT_EQ(config.network.threads, 1);
+  const SceneModel model = SceneModel::build(config);
+  ASSERT_TRUE(model.network);
+  EXPECT_EQ(model.network->config.latent_size, 16);
+  ASSERT_EQ(model.garments.size(), 2u);
+  for (const auto& g : model.garments) {
+    EXPECT_EQ(g.graph.num_vertices(), g.cloth.num_vertices());
+    EXPECT_EQ(g.graph.hierarchy.num_levels(), model.network->config.num_levels());
+    EXPECT_EQ(g.graph.pinned, g.cloth.pinned);
+    EXPECT_EQ(g.graph.name, g.name);
+  }
+  EXPECT_EQ(model.garments[0].graph.pinned.size(), 1u);
+  EXPECT_TRUE(model.garments[1].graph.pinned.empty());
+  // The Newton solver reads no model.
+  SceneConfig newton = config;
+  newton.solver = "newton";
+  EXPECT_FALSE(SceneModel::build(newton).network);
+}
+
+TEST(NetworkSolver, StepsWithoutNaN) {
+  const NetworkScene s;
+  const SceneModel model = model_with_body(SceneConfig::load(s.scene));
+  Simulator sim(model);
+  ASSERT_NE(sim.engine(), nullptr);
+  SceneState state;
+  sim.reset(state);
+  constexpr int kSteps = 30;
+  for (int k = 1; k <= kSteps; ++k) {
+    sim.step(state, frame_at(model, k));
+    // At first the cloth lies within 3 cm of the body: body edges take part.
+    if (k == 1) {
+      EXPECT_FALSE(sim.engine()->stats().body_skipped);
+    }
+    for (size_t g = 0; g < model.garments.size(); ++g) {
+      const auto& r = state.last_reports[g];
+      ASSERT_TRUE(r.finite) << model.garments[g].name << " step " << k;
+      ASSERT_TRUE(state.x_curr[g].allFinite());
+      EXPECT_TRUE(std::isfinite(r.newton.energy.total()));
+      EXPECT_NE(r.newton.energy.gravity, 0.0);
+      EXPECT_TRUE(std::isfinite(r.newton.gradient_norm));
+      EXPECT_GT(r.newton.gradient_norm, 0.0);
+      EXPECT_TRUE(r.newton.converged);
+      EXPECT_EQ(r.newton.iterations, 0);
+      EXPECT_GE(r.newton.seconds, 0.0);
+    }
+  }
+  EXPECT_EQ(state.frame, kSteps);
+  EXPECT_NEAR(state.time, kSteps * model.config.dt, 1e-9);
+  EXPECT_EQ(sim.engine()->stats().steps, kSteps);
+  // The garments moved (the random network predicts non-zero accelerations).
+  EXPECT_GT((state.x_curr[1] - model.garments[1].cloth.rest).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
+  const NetworkScene s;
+  const SceneModel model = model_with_body(SceneConfig::load(s.scene));
+  Simulator sim(model);
+  SceneState state;
+  sim.reset(state);
+  constexpr int kSteps = 3;  // the cloth still near the body: body edges in the batch
+  SceneState before;
+  for (int k = 1; k <= kSteps; ++k) {
+    before = state;
+    sim.step(state, frame_at(model, k));
+  }
+  EXPECT_FALSE(sim.engine()->stats().body_skipped);
+  EXPECT_GT(sim.engine()->stats().edges_updated, 0);
+
+  // The last step again, by hand: the same inputs to a fresh engine on the same model.
+  const BodyFrame next = frame_at(model, kSteps);
+  const BodyFrame prev = frame_at(model, kSteps - 2);
+  std::vector<Points> targets(model.garments.size());
+  std::vector<GarmentStepInput> inputs(model.garments.size());
+  const Points normals = vertex_normals(before.body.body, model.body_faces);
+  const PointGrid grid(before.body.body, model.network->config.body_edge_radius);
+  for (size_t g = 0; g < model.garments.size(); ++g) {
+    const auto& garment = model.garments[g];
+    targets[g] = before.x_curr[g];
+    for (const auto& pin : garment.pins) {
+      for (size_t i = 0; i < pin.vertices.size(); ++i) {
+        targets[g].row(pin.vertices[i]) =
+            (next.frames[static_cast<size_t>(pin.frame)] *
+             Vec3(pin.local.row(static_cast<Eigen::Index>(i)).transpose()))
+                .transpose();
+      }
+    }
+    GarmentStepInput& in = inputs[g];
+    in.graph = &garment.graph;
+    in.x_prev = &before.x_prev[g];
+    in.x_curr = &before.x_curr[g];
+    in.pin_targets = &targets[g];
+    in.mass = &garment.cloth.mass;  // lumped masses, as the physics uses
+    in.material = garment.cloth.material;
+    in.dt = model.config.dt;
+    in.body_prev = &prev.body;
+    in.body_curr = &before.body.body;
+    in.body_next = &next.body;
+    in.body_normals = &normals;
+    in.body_grid = &grid;
+  }
+  EXPECT_EQ(before.body_prev, prev.body);
+  InferenceEngine engine(*model.network);
+  std::vector<Points> expected;
+  engine.predict(inputs, &expected);
+  ASSERT_EQ(expected.size(), model.garments.size());
+  for (size_t g = 0; g < model.garments.size(); ++g) {
+    EXPECT_EQ(state.x_curr[g], expected[g]) << model.garments[g].name;
+    EXPECT_EQ(state.x_prev[g], before.x_curr[g]);
+  }
+  // Pinned vertices are at their targets (to float precision: the engine runs in float32).
+  EXPECT_LT((state.x_curr[0].row(0) - targets[0].row(0)).norm(), 1e-6);
+  // The reported energy is the potential at the prediction.
+  IncrementalPotential potential(model.garments[0].cloth, model.config.physics);
+  TriangleBVH bvh(before.body.body, model.body_faces);
+  StepInputs si;
+  si.x_prev = &before.x_prev[0];
+  si.x_curr = &before.x_curr[0];
+  si.pin_targets = &targets[0];
+  si.dt = model.config.dt;
+  si.body.at_t = &before.body.body;
+  si.body.at_next = &next.body;
+  si.body.faces = &model.body_faces;
+  si.body.bvh_at_t = &bvh;
+  potential.prepare(si);
+  EXPECT_NEAR(state.last_reports[0].newton.energy.total(), potential.value(state.x_curr[0]),
+              1e-7 * (1.0 + std::abs(potential.value(state.x_curr[0]))));
+}
+
+TEST(NetworkSolver, AStepAllocatesNothingAfterTheFirstFrames) {
+  const NetworkScene s;
+  const SceneModel model = model_with_body(SceneConfig::load(s.scene));
+  Simulator sim(model);
+  SceneState state;
+  sim.reset(state);
+  std::vector<BodyFrame> frames;
+  for (int k = 1; k <= 8; ++k) frames.push_back(frame_at(model, k));
+  for (int k = 0; k < 3; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
+  const std::int64_t before = g_allocations.load();
+  for (int k = 3; k < 8; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
+  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 5 network steps";
+  EXPECT_TRUE(state.x_curr[0].allFinite());
+}
+
+TEST(NetworkSolver, RunsWithoutABodyAndMatchesNewtonsReportLayout) {
+  const NetworkScene s;
+  const SceneModel model = SceneModel::build(SceneConfig::load(s.scene));  // no body
+  Simulator sim(model);
+  SceneState state;
+  sim.reset(state);
+  for (int k = 1; k <= 5; ++k) {
+    BodyFrame f = rest_frame(model);
+    f.time = k * model.config.dt;
+    sim.step(state, f);
+  }
+  EXPECT_TRUE(sim.engine()->stats().body_skipped);
+  for (size_t g = 0; g < model.garments.size(); ++g) {
+    EXPECT_TRUE(state.last_reports[g].finite);
+    EXPECT_EQ(state.last_reports[g].max_penetration, 0.0);
+    EXPECT_TRUE(state.x_curr[g].allFinite());
+  }
+  EXPECT_NEAR(state.time, 5 * model.config.dt, 1e-12);
+}
+
+TEST(NetworkSolver, GraphFollowsPinEdits) {
+  const NetworkScene s;
+  SceneModel model = SceneModel::build(SceneConfig::load(s.scene));
+  auto& strip = model.garments[1];
+  strip.cloth = ClothModel::build(TriMesh{strip.cloth.rest, strip.cloth.faces},
+                                  strip.cloth.material, {2, 5}, strip.name);
+  build_garment_graph(model, 1);
+  EXPECT_EQ(strip.graph.pinned, (std::vector<int>{2, 5}));
+  EXPECT_EQ(strip.graph.node_type[2], kNodePinned);
+  EXPECT_THROW(build_garment_graph(model, 2), Error);
+}
+
+TEST(NetworkSolver, WeightsErrorsNameTheFileAndKey) {
+  // No weights at all.
+  {
+    const NetworkScene s;
+    const std::string scene = s.dir.write(
+        "bare.yaml", "garments:\n  - {name: g, mesh: strip.obj}\nsolver: {type: network}\n");
+    const std::string e = scene_error([&] { SceneConfig::load(scene); });
+    EXPECT_NE(e.find("bare.yaml: solver.weights"), std::string::npos) << e;
+    EXPECT_NE(e.find("needs 'weights'"), std::string::npos) << e;
+  }
+  // A weights file that does not exist.
+  {
+    const NetworkScene s;
+    const std::string scene =
+        s.dir.write("missing.yaml",
+                    "garments:\n  - {name: g, mesh: strip.obj}\n"
+                    "solver: {type: network, weights: no_such_model.safetensors}\n");
+    const std::string e = scene_error([&] { SceneConfig::load(scene); });
+    EXPECT_NE(e.find("missing.yaml: solver.weights"), std::string::npos) << e;
+    EXPECT_NE(e.find("no_such_model.safetensors"), std::string::npos) << e;
+  }
+  // A truncated model file: the format's message, naming the file, under the scene's key.
+  {
+    const NetworkScene s;
+    const auto size = std::filesystem::file_size(s.weights);
+    std::filesystem::resize_file(s.weights, size / 2);
+    const SceneConfig config = SceneConfig::load(s.scene);  // the file exists
+    const std::string e = scene_error([&] { SceneModel::build(config); });
+    EXPECT_NE(e.find(s.scene + ": solver.weights"), std::string::npos) << e;
+    EXPECT_NE(e.find("model.safetensors"), std::string::npos) << e;
+  }
+  // Not a model at all.
+  {
+    const NetworkScene s;
+    std::ofstream(s.weights, std::ios::trunc) << "not a safetensors file";
+    const std::string e = scene_error([&] { SceneModel::build(SceneConfig::load(s.scene)); });
+    EXPECT_NE(e.find("solver.weights"), std::string::npos) << e;
+  }
+  // A model saved during the warm-up (normalisers not frozen) cannot be run.
+  {
+    const NetworkScene s;
+    ModelData m = testing::random_model(testing::small_network_config());
+    m.normalizers = Normalizers::for_config(m.config);  // empty, not frozen
+    save_model(m, s.weights);
+    const std::string e = scene_error([&] { SceneModel::build(SceneConfig::load(s.scene)); });
+    EXPECT_NE(e.find("not frozen"), std::string::npos) << e;
+  }
+  // Bad threads.
+  {
+    const NetworkScene s(", threads: -3");
+    const std::string e = scene_error([&] { SceneConfig::load(s.scene); });
+    EXPECT_NE(e.find("solver.threads"), std::string::npos) << e;
+  }
+}
+
+TEST(NetworkSolver, OverrideSwitchesTheSolverAndChecksTheWeights) {
+  const NetworkScene s;
+  SceneConfig config = SceneConfig::load(s.scene);
+  override_solver(config, "newton", "", s.dir.path().string(), "test");
+  EXPECT_EQ(config.solver, "newton");
+  override_solver(config, "network", "model.safetensors", s.dir.path().string(), "test");
+  EXPECT_EQ(config.solver, "network");
+  EXPECT_EQ(config.network.weights, s.weights);
+  EXPECT_NE(scene_error([&] {
+              override_solver(config, "magic", "", "", "test --solver");
+            }).find("test --solver: solver 'magic'"),
+            std::string::npos);
+  EXPECT_NE(scene_error([&] {
+              override_solver(config, "network", "nope.safetensors", s.dir.path().string(),
+                              "test --weights");
+            }).find("test --weights"),
+            std::string::npos);
+  SceneConfig bare = config;
+  bare.solver = "newton";
+  bare.network.weights.clear();
+  EXPECT_NE(scene_error([&] {
+              override_solver(bare, "network", "", "", "test --solver");
+            }).find("needs a model"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace hood_cloth
