@@ -38,6 +38,7 @@
        right_ankle_inversion      turns the sole inwards
 -->
 <robot name="hood_mannequin">
+  <material name="mannequin_grey"><color rgba="0.72 0.72 0.75 1"/></material>
   <link name="pelvis">
     <inertial>
       <origin xyz="-0.009990 0.000000 -0.032134" rpy="0 0 0"/>
@@ -47,6 +48,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/pelvis.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -64,6 +66,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/abdomen.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -80,6 +83,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/chest.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -97,6 +101,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/neck.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -112,6 +117,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/head.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -129,6 +135,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_upper_arm.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -144,6 +151,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_forearm.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -160,6 +168,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_hand.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -177,6 +186,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_thigh.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -192,6 +202,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_shin.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -208,6 +219,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/left_foot.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -225,6 +237,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_upper_arm.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -240,6 +253,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_forearm.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -256,6 +270,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_hand.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -273,6 +288,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_thigh.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -288,6 +304,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_shin.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -304,6 +321,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://hood_cloth/data/mannequin/meshes/right_foot.stl"/></geometry>
+      <material name="mannequin_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
