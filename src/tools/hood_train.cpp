@@ -1,13 +1,20 @@
 // hood_train: self-supervised HOOD training on the default scene (method doc section 5).
 //   hood_train --config config/train/default.yaml --output-dir out/train [--iterations N]
-// Resumes from <output-dir>/checkpoint.safetensors when present (unless --fresh).
+// Resumes from <output-dir>/checkpoint.safetensors when present (unless --fresh). Ctrl-C stops
+// after the current iteration with a checkpoint.
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <csignal>
 #include <iostream>
 
 #include "hood_cloth/ros/training_motions.h"
 #include "hood_cloth/train/torch_runtime.h"
 #include "hood_cloth/train/trainer.h"
+
+namespace {
+std::atomic<bool> interrupted{false};
+}  // namespace
 
 int main(int argc, char** argv) {
   hood_cloth::reexec_with_passive_openmp(argv);
@@ -28,6 +35,10 @@ int main(int argc, char** argv) {
     options.iterations = iterations;
     options.resume = !fresh;
     options.log = &std::cout;
+    // Ctrl-C / SIGTERM: finish the iteration, write the checkpoint and the model, exit.
+    std::signal(SIGINT, [](int) { interrupted = true; });
+    std::signal(SIGTERM, [](int) { interrupted = true; });
+    options.stop_requested = [] { return interrupted.load(); };
     options.motions = hood_cloth::read_training_motions(config.train_motions,
                                                         config.held_out_motions, config_path);
     hood_cloth::Trainer(config, options).run();
