@@ -9,27 +9,9 @@
 #include <new>
 #include <random>
 
+#include "../common/count_allocations.h"
 #include "../train/train_test_util.h"
 #include "hood_cloth/model/engine.h"
-
-// Heap allocations of this test binary, counted so that a test can check a call allocates nothing.
-static std::atomic<std::int64_t> g_allocations{0};
-
-// GCC 12 takes a replaced operator delete calling free() for a mismatch (a false positive).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace hood_cloth {
 namespace {
@@ -224,9 +206,9 @@ TEST(InferenceEngine, AllocatesNothingOnceASizeHasBeenSeen) {
   options.threads = 2;
   InferenceEngine engine(random_model(small_config(), &s), options);
   std::vector<Points> out;
-  const std::int64_t at_start = g_allocations.load();
+  const std::int64_t at_start = testing::allocations.load();
   engine.predict({s.with_body, s.bare}, &out);
-  EXPECT_GT(g_allocations.load(), at_start);  // the first step allocates (and is counted)
+  EXPECT_GT(testing::allocations.load(), at_start);  // the first step allocates (and is counted)
   const std::int64_t growths = engine.stats().buffer_growths;
   const std::size_t bytes = engine.stats().buffer_bytes;
   EXPECT_GT(growths, 0);
@@ -237,11 +219,11 @@ TEST(InferenceEngine, AllocatesNothingOnceASizeHasBeenSeen) {
   const std::vector<GarmentStepInput> inputs{s.with_body, s.bare};
   const GraphBatch batch = engine.last_batch();
   for (int step = 0; step < 3; ++step) {
-    const std::int64_t before = g_allocations.load();
+    const std::int64_t before = testing::allocations.load();
     engine.forward(batch);
-    EXPECT_EQ(g_allocations.load(), before) << "forward() allocated";
+    EXPECT_EQ(testing::allocations.load(), before) << "forward() allocated";
     engine.predict(inputs, &out);
-    EXPECT_EQ(g_allocations.load(), before) << "predict() allocated";
+    EXPECT_EQ(testing::allocations.load(), before) << "predict() allocated";
     EXPECT_EQ(engine.stats().buffer_growths, growths);
     EXPECT_EQ(engine.stats().buffer_bytes, bytes);
     EXPECT_EQ(out[0].data(), x0);

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "../common/grid_mesh.h"
 #include "hood_cloth/model/graph_inputs.h"
-#include "model_test_util.h"
 
 namespace hood_cloth {
 namespace {

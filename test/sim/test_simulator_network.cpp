@@ -13,30 +13,12 @@
 #include <new>
 #include <sstream>
 
+#include "../common/count_allocations.h"
 #include "../common/random_model.h"
 #include "../common/temp_dir.h"
 #include "hood_cloth/mesh/topology.h"
 #include "hood_cloth/model/engine.h"
 #include "hood_cloth/sim/simulator.h"
-
-// Heap allocations of this test binary, counted so that a test can check a step allocates
-// nothing (as test/model/test_engine.cpp does for the engine).
-static std::atomic<std::int64_t> g_allocations{0};
-
-// GCC 12 takes a replaced operator delete calling free() for a mismatch (a false positive).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace hood_cloth {
 namespace {
@@ -272,9 +254,9 @@ TEST(NetworkSolver, AStepAllocatesNothingAfterTheFirstFrames) {
   std::vector<BodyFrame> frames;
   for (int k = 1; k <= 8; ++k) frames.push_back(frame_at(model, k));
   for (int k = 0; k < 3; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
-  const std::int64_t before = g_allocations.load();
+  const std::int64_t before = testing::allocations.load();
   for (int k = 3; k < 8; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
-  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 5 network steps";
+  EXPECT_EQ(testing::allocations.load() - before, 0) << "heap allocations in 5 network steps";
   EXPECT_TRUE(state.x_curr[0].allFinite());
 }
 

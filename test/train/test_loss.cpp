@@ -4,38 +4,20 @@
 
 #include <random>
 
+#include "../common/grid_mesh.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/train/physics_loss.h"
 
 namespace hood_cloth {
 namespace {
 
-// nx x ny grid of spacing h in the plane z = z0, counter-clockwise seen from +z.
-TriMesh grid(int nx, int ny, double h, double x0, double y0, double z0) {
-  TriMesh m;
-  m.vertices.resize(nx * ny, 3);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << x0 + i * h, y0 + j * h, z0;
-  }
-  m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      m.faces.row(f++) << a, b, d;
-      m.faces.row(f++) << a, d, c;
-    }
-  }
-  return m;
-}
-
 struct Fixture {
-  TriMesh rest = grid(8, 8, 0.02, -0.07, -0.07, 0.0);
+  TriMesh rest = testing::grid_mesh(8, 8, 0.02, 0.0, -0.07, -0.07);
   Material material;
   ClothModel cloth;
   PhysicsParams params;
   Points x_prev, x_curr, x_next, targets;
-  TriMesh body = grid(6, 6, 0.08, -0.2, -0.2, 0.0);
+  TriMesh body = testing::grid_mesh(6, 6, 0.08, 0.0, -0.2, -0.2);
   Points body_next;
   TriangleBVH bvh;
 

@@ -1,37 +1,19 @@
 // A small garment over a body patch, as network input, for the train tests.
 #pragma once
 
+#include "../common/grid_mesh.h"
 #include "hood_cloth/mesh/topology.h"
 #include "hood_cloth/model/graph_inputs.h"
 
 namespace hood_cloth::testing {
 
-/// nx x ny grid of spacing h at height z0, counter-clockwise seen from +z.
-inline TriMesh flat_grid(int nx, int ny, double h, double z0) {
-  TriMesh m;
-  m.vertices.resize(nx * ny, 3);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << i * h, j * h, z0;
-  }
-  m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      m.faces.row(f++) << a, b, d;
-      m.faces.row(f++) << a, d, c;
-    }
-  }
-  return m;
-}
-
 /// A 9 x 9 garment 1 cm above a body patch that covers half of it, moving; vertex 0 pinned.
 struct SmallScene {
-  TriMesh cloth = flat_grid(9, 9, 0.02, 0.012);
+  TriMesh cloth = grid_mesh(9, 9, 0.02, 0.012);
   GarmentGraph graph;
   Points x_curr, x_prev, targets;
   Eigen::VectorXd mass;
-  TriMesh body = flat_grid(4, 7, 0.03, 0.0);
+  TriMesh body = grid_mesh(4, 7, 0.03, 0.0);
   Points body_prev, body_next, body_normals;
   PointGrid grid;
 

@@ -1,4 +1,4 @@
-// Small meshes for the model tests.
+// A flat square-cell grid mesh, the small garment and body patch of many tests.
 #pragma once
 
 #include "hood_cloth/core/types.h"
@@ -6,13 +6,14 @@
 
 namespace hood_cloth::testing {
 
-/// A flat nx x ny grid of vertices (spacing h, m) in the plane z = z0, x and y from the origin,
-/// two triangles per cell wound counter-clockwise seen from +z.
-inline TriMesh grid_mesh(int nx, int ny, double h, double z0 = 0.0) {
+/// nx x ny vertices of spacing h (m) in the plane z = z0, from (x0, y0) along +x and +y (vertex
+/// j * nx + i at (x0 + i h, y0 + j h)), two triangles per cell counter-clockwise seen from +z.
+inline TriMesh grid_mesh(int nx, int ny, double h, double z0 = 0.0, double x0 = 0.0,
+                         double y0 = 0.0) {
   TriMesh m;
   m.vertices.resize(nx * ny, 3);
   for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << i * h, j * h, z0;
+    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << x0 + i * h, y0 + j * h, z0;
   }
   m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
   int f = 0;
