@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "../common/count_allocations.h"
+#include "../common/grid_mesh.h"
 #include "../common/random_model.h"
 #include "../common/temp_dir.h"
 #include "hood_cloth/mesh/topology.h"
@@ -38,25 +39,6 @@ std::string grid_obj(int nx, int ny, double h, double z0) {
     }
   }
   return obj.str();
-}
-
-// A flat nx x ny body patch (spacing h) at z = 0, counter-clockwise seen from +z.
-TriMesh body_patch(int nx, int ny, double h) {
-  TriMesh m;
-  m.vertices.resize(nx * ny, 3);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << i * h, j * h, 0.0;
-  }
-  m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      m.faces.row(f++) << a, b, d;
-      m.faces.row(f++) << a, d, c;
-    }
-  }
-  return m;
 }
 
 // Two garments (a 9 x 9 cloth 1 cm above a body patch, pinned at a corner to the frame `hand`,
@@ -86,7 +68,7 @@ struct NetworkScene {
 // The scene's model with a body patch under the cloth (a body-less scene given a body mesh).
 SceneModel model_with_body(const SceneConfig& config) {
   SceneModel model = SceneModel::build(config);
-  const TriMesh body = body_patch(4, 7, 0.03);
+  const TriMesh body = testing::grid_mesh(4, 7, 0.03);
   model.body_faces = body.faces;
   model.body_rest = body.vertices;
   return model;
