@@ -10,19 +10,15 @@
 #include <random>
 
 #include "../common/count_allocations.h"
+#include "../common/random_model.h"
 #include "../train/train_test_util.h"
 #include "hood_cloth/model/engine.h"
 
 namespace hood_cloth {
 namespace {
 
-NetworkConfig small_config() {
-  NetworkConfig c;
-  c.latent_size = 16;
-  c.mlp_hidden_layers = 2;
-  c.schedule = "f,c0|d:c0,c1|d:c1|u:c0,c1|u:f,c0|f";
-  return c;
-}
+// The small network of random_model.h (latent 16, 2 coarse levels, a 6-step U).
+NetworkConfig small_config() { return testing::small_network_config(); }
 
 // Two copies of the small scene: one over the body, one without it.
 struct Scenes {
