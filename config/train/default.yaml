@@ -60,12 +60,17 @@ data:
   noise: 0.003                  # m, Gaussian noise on the initial positions
   dt: 0.0333333333333333        # s, one motion frame
   settle_dt: 0.333333333333333  # s, the settling first step of a sequence
-  settle_probability: 0.5       # while rollouts are 1 step long
+  settle_probability: 0.5       # the rest start from the motion's skinned velocity
+  # Non-settling starts follow the motion from their first step (body at t-1, t, t+1, clean
+  # skinned velocity, the same noise on both frames) at every rollout length. false: the first
+  # step holds the body static, frames get independent noise and longer rollouts always settle
+  # (models/default was trained so up to iteration 4073; see its README).
+  moving_starts: true
   skinning_neighbors: 8         # start states: linear blend skinning onto the posed mannequin,
   skinning_smoothing: 150       # weights smoothed over the garment (training_data.h)
 
 training:
-  iterations: 5000
+  iterations: 6000
   batch_size: 2                 # sequences per step, concatenated into one graph
   seed: 1
   warmup_iterations: 100        # normaliser statistics, then frozen

@@ -141,14 +141,20 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
                 {"network", predictor.predict({ref.graph_input()}).front()},
                 {"coasting", x_in},
                 {"newton_1", y}};
+            std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
+              double r = kNaN;
               if (denom > 1e-12 * std::max(1.0, std::abs(e_star)) && xc.allFinite()) {
-                ratios[name].push_back((pot.value(xc) - e_star) / denom);
+                r = (pot.value(xc) - e_star) / denom;
+                ratios[name].push_back(r);
               }
               const auto [s2, n] = squared_distance(xc, x, ref.cloth());
               sq[name].first += s2;
               sq[name].second += n;
+              line += fmt::format(" | {} r {:.3g} rms {:.2f} mm", name, r,
+                                  n > 0 ? 1e3 * std::sqrt(s2 / n) : kNaN);
             }
+            say(line);
           }
           newton_stats.max_edge_strain =
               std::max(newton_stats.max_edge_strain, max_edge_strain(ref.cloth(), x));

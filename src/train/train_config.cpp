@@ -140,6 +140,7 @@ TrainConfig TrainConfig::parse(const std::string& yaml, const std::string& name)
   data.get("dt", &c.dt);
   data.get("settle_dt", &c.settle_dt);
   data.get("settle_probability", &c.settle_probability);
+  data.get("moving_starts", &c.moving_starts);
   data.get("skinning_neighbors", &c.skinning_neighbors);
   data.get("skinning_smoothing", &c.skinning_smoothing);
   data.finish();
@@ -278,6 +279,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "dt" << YAML::Value << dt;
   out << YAML::Key << "settle_dt" << YAML::Value << settle_dt;
   out << YAML::Key << "settle_probability" << YAML::Value << settle_probability;
+  out << YAML::Key << "moving_starts" << YAML::Value << moving_starts;
   out << YAML::Key << "skinning_neighbors" << YAML::Value << skinning_neighbors;
   out << YAML::Key << "skinning_smoothing" << YAML::Value << skinning_smoothing;
   out << YAML::EndMap;

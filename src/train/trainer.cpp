@@ -180,6 +180,9 @@ struct Trainer::Impl {
         std::uniform_int_distribution<int>(0, static_cast<int>(data.garments().size()) - 1)(r);
     s.motion = train_motions[std::uniform_int_distribution<size_t>(0, train_motions.size() - 1)(r)];
     s.settle = settle;
+    // A moving start follows the motion from its first step, as evaluation states do.
+    s.training_protocol = settle || !config.moving_starts;
+    s.shared_noise = config.moving_starts;
     const int length = data.sequence_length(data.garments()[s.garment], s.motion);
     const int hi = std::max(1, length - rollout - 1);
     s.frame = std::uniform_int_distribution<int>(1, hi)(r);
@@ -270,7 +273,8 @@ struct Trainer::Impl {
     std::vector<std::unique_ptr<Sequence>> seqs;
     std::vector<ClothTensors> cloth;
     for (int b = 0; b < config.batch_size; ++b) {
-      const bool settle = row.rollout_steps > 1 || u(rng) < config.settle_probability;
+      const bool settle = (row.rollout_steps > 1 && !config.moving_starts) ||
+                          u(rng) < config.settle_probability;
       seqs.push_back(make_sequence(rng, row.rollout_steps, settle, row.collision_weight));
       cloth.push_back(ClothTensors::build(seqs.back()->cloth(), config.physics, torch::kFloat32));
     }

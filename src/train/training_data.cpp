@@ -322,7 +322,9 @@ Sequence::Sequence(const TrainingData& data, const SequenceStart& start,
     }
   }
   x_prev_ = start.settle ? x_curr_ : skin_prev_;
-  if (!start.settle && start.noise > 0) {
+  if (!start.settle && start.shared_noise) {
+    x_prev_ += x_curr_ - skin_curr_;
+  } else if (!start.settle && start.noise > 0) {
     for (Eigen::Index v = 0; v < x_prev_.rows(); ++v) {
       for (int c = 0; c < 3; ++c) x_prev_(v, c) += start.noise * noise(rng);
     }

@@ -153,6 +153,46 @@ TEST(Sequence, StepConventionsSettleThenStartAtRest) {
   EXPECT_THROW(Sequence(data, bad, physics, 1.0 / 30, 1.0 / 3, rng), TrainError);
 }
 
+TEST(Sequence, MovingStartFollowsTheMotionWithTheSkinnedVelocity) {
+  NetworkConfig net;
+  const TrainingData data({"cape"}, net);
+  const int motion = data.motion_indices(false).front();
+  SequenceStart s;
+  s.motion = motion;
+  s.frame = 40;
+  s.settle = false;
+  s.training_protocol = false;
+  s.noise = 0.003;
+  s.shared_noise = true;
+  PhysicsParams physics;
+  std::mt19937_64 rng(5);
+  Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
+  seq.prepare_step();
+  EXPECT_DOUBLE_EQ(seq.dt(), 1.0 / 30);
+  // The velocity is the skinned garment's between frames 39 and 40: the noise cancels.
+  std::vector<Isometry> f39, f40, f41;
+  data.frame_poses(motion, 39, &f39);
+  data.frame_poses(motion, 40, &f40);
+  data.frame_poses(motion, 41, &f41);
+  const TrainingGarment& g = data.garments()[0];
+  Points skin39, skin40;
+  data.skin(g, f39, &skin39);
+  data.skin(g, f40, &skin40);
+  const Points velocity = seq.x_curr() - seq.x_prev();
+  EXPECT_LT((velocity - (skin40 - skin39)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT((seq.x_curr() - skin40).cwiseAbs().maxCoeff(), 1e-3);  // but positions are noisy
+  EXPECT_GT((skin40 - skin39).cwiseAbs().maxCoeff(), 1e-4);        // and the motion moves
+  // The body moves through frames 39, 40, 41 from the first step.
+  Points body39, body40, body41;
+  data.pose_body(f39, &body39);
+  data.pose_body(f40, &body40);
+  data.pose_body(f41, &body41);
+  const GarmentStepInput in = seq.graph_input();
+  EXPECT_EQ(*in.body_prev, body39);
+  EXPECT_EQ(*in.body_curr, body40);
+  EXPECT_EQ(*in.body_next, body41);
+}
+
 TEST(Trainer, LossFallsOnATinyRun) {
   testing::TempDir dir;
   TrainConfig c = tiny_config();

@@ -66,10 +66,17 @@ struct TrainConfig {
   double noise = 3e-3;           ///< m, std of the Gaussian noise on initial positions
   double dt = 1.0 / 30.0;        ///< s, regular time step (one motion frame)
   double settle_dt = 1.0 / 3.0;  ///< s, time step of a sequence's first (settling) step
-  /// While rollouts are 1 step long, the probability that the step is a settling step (static
-  /// body, zero velocity, settle_dt); otherwise it starts from the skinned motion's velocity at
-  /// dt. HOOD: 0.5. Longer rollouts always start with a settling step.
+  /// The probability that a sequence starts with a settling step (static body, zero velocity,
+  /// settle_dt); otherwise it starts from the skinned motion's velocity at dt. HOOD: 0.5. Without
+  /// moving_starts it applies only while rollouts are 1 step long (longer ones always settle).
   double settle_probability = 0.5;
+  /// true: a non-settling start follows the motion from its first step (body at t-1, t, t+1,
+  /// the garment's skinned velocity, the same noise on both frames so the velocity stays
+  /// clean), at every rollout length. false (the first 4073 iterations of models/default): the
+  /// first step holds the body static and the two frames get independent noise. Evaluation
+  /// states move with the body; the static variant never showed the network a moving garment
+  /// with a moving body before step 2.
+  bool moving_starts = true;
   /// Nearest body and pinned vertices voting for a garment vertex's skinning frames, and the
   /// smoothing of the weights over the garment (training_data.h SkinningOptions).
   int skinning_neighbors = 8;

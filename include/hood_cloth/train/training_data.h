@@ -127,6 +127,9 @@ struct SequenceStart {
   /// false the garment starts with the skinned motion's velocity at dt.
   bool settle = true;
   double noise = 0;  ///< m, std of the Gaussian noise on the initial positions
+  /// true: the frame before the start gets the same noise as the start (velocity unchanged);
+  /// false: its own noise.
+  bool shared_noise = false;
   /// true: HOOD's training protocol (step 0 with a static body, step 1 from rest, method doc
   /// section 5). false (evaluation): every step follows the motion, step k going from frame
   /// start + k to start + k + 1, from the start's velocity; settle must then be false, and a
