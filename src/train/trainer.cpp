@@ -273,8 +273,8 @@ struct Trainer::Impl {
     std::vector<std::unique_ptr<Sequence>> seqs;
     std::vector<ClothTensors> cloth;
     for (int b = 0; b < config.batch_size; ++b) {
-      const bool settle = (row.rollout_steps > 1 && !config.moving_starts) ||
-                          u(rng) < config.settle_probability;
+      const bool settle =
+          (row.rollout_steps > 1 && !config.moving_starts) || u(rng) < config.settle_probability;
       seqs.push_back(make_sequence(rng, row.rollout_steps, settle, row.collision_weight));
       cloth.push_back(ClothTensors::build(seqs.back()->cloth(), config.physics, torch::kFloat32));
     }
