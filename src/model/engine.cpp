@@ -620,6 +620,15 @@ struct InferenceEngine::Impl {
   GraphBuilder builder;
   GraphBatch batch;
   EngineStats stats;
+  // Floating-point operations of the current forward (2 per multiply-add), summed by the
+  // threads.
+  mutable std::atomic<std::int64_t> flops{0};
+
+  void counted_gemm(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init,
+                    bool relu, bool use_simd) const {
+    flops.fetch_add(2LL * m * d.in * d.out, std::memory_order_relaxed);
+    gemm(d, m, a, lda, c, ldc, init, relu, use_simd);
+  }
 
   // Workspace (grows, never shrinks).
   std::vector<float> node_latent;  // N x L
@@ -860,10 +869,10 @@ struct InferenceEngine::Impl {
     for (size_t i = 0; i < t.layers.size(); ++i) {
       const Dense& d = t.layers[i];
       if (i + 1 < t.layers.size()) {
-        gemm(d, m, cur, d.in, next, d.out, Init::kBias, true, simd);
+        counted_gemm(d, m, cur, d.in, next, d.out, Init::kBias, true, simd);
         std::swap(cur, next);
       } else {
-        gemm(d, m, cur, d.in, out, d.out, Init::kBias, false, simd);
+        counted_gemm(d, m, cur, d.in, out, d.out, Init::kBias, false, simd);
       }
     }
     if (!t.norm_weight.empty()) layer_norm_rows(out, m, t.out(), t.norm_weight, t.norm_bias, simd);
@@ -876,8 +885,8 @@ struct InferenceEngine::Impl {
       Scratch& s = scratch[worker];
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, rows - r0);
       fill(r0, m, s.input.data());
-      gemm(mlp.first, m, s.input.data(), mlp.first.in, s.h1.data(), mlp.first.out, Init::kBias,
-           true, simd);
+      counted_gemm(mlp.first, m, s.input.data(), mlp.first.in, s.h1.data(), mlp.first.out,
+                   Init::kBias, true, simd);
       run_tail(mlp.tail, m, s.h1.data(), s.h2.data(),
                out + static_cast<size_t>(r0) * mlp.tail.out());
     });
@@ -904,8 +913,8 @@ struct InferenceEngine::Impl {
         }
         a = g;
       }
-      gemm(mlp.node_projection, m, a, lat, proj + static_cast<size_t>(i0) * h2, h2, Init::kZero,
-           false, simd);
+      counted_gemm(mlp.node_projection, m, a, lat, proj + static_cast<size_t>(i0) * h2, h2,
+                   Init::kZero, false, simd);
     });
     // Edges in receiver-aligned chunks: gather + edge part + ReLU, the rest of the MLP, then the
     // residual update and the scatter-add while the messages are in cache.
@@ -924,7 +933,7 @@ struct InferenceEngine::Impl {
           e = g;
         }
         float* pre = s.h1.data();
-        gemm(mlp.edge_part, m, e, lat, pre, h, Init::kBias, false, simd);
+        counted_gemm(mlp.edge_part, m, e, lat, pre, h, Init::kBias, false, simd);
         for (int i = 0; i < m; ++i) {
           const float* pd = proj + static_cast<size_t>(plan.local_receivers[q0 + i]) * h2;
           const float* ps = proj + static_cast<size_t>(plan.local_senders[q0 + i]) * h2 + h;
@@ -956,11 +965,11 @@ struct InferenceEngine::Impl {
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, num_nodes - r0);
       float* v = node_latent.data() + static_cast<size_t>(r0) * lat;
       float* pre = s.h1.data();
-      gemm(mlp.slots[0], m, v, lat, pre, h, Init::kBias, false, simd);
+      counted_gemm(mlp.slots[0], m, v, lat, pre, h, Init::kBias, false, simd);
       for (size_t slot = 1; slot < mlp.slots.size(); ++slot) {
         if (!slot_used[slot]) continue;
         float* in = sums.data() + (slot - 1) * slot_size + static_cast<size_t>(r0) * lat;
-        gemm(mlp.slots[slot], m, in, lat, pre, h, Init::kAccumulate, false, simd);
+        counted_gemm(mlp.slots[slot], m, in, lat, pre, h, Init::kAccumulate, false, simd);
         std::memset(in, 0, sizeof(float) * static_cast<size_t>(m) * lat);
       }
       relu_rows(pre, static_cast<size_t>(m) * h);
@@ -984,6 +993,7 @@ struct InferenceEngine::Impl {
     sums_dirty = true;  // until this forward completes
     fit(accelerations, static_cast<size_t>(c) * 3);
     std::int64_t edges_updated = 0;
+    flops.store(0, std::memory_order_relaxed);
 
     // Node encoder: [velocity, type embedding, level embedding, the other continuous features].
     const int te = model.config.node_type_embedding_size;
@@ -1058,8 +1068,8 @@ struct InferenceEngine::Impl {
     pool.run(blocks_of(c), [&](int task, int worker) {
       Scratch& s = scratch[worker];
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, c - r0);
-      gemm(dec.first, m, node_latent.data() + static_cast<size_t>(r0) * lat, lat, s.h1.data(),
-           dec.first.out, Init::kBias, true, simd);
+      counted_gemm(dec.first, m, node_latent.data() + static_cast<size_t>(r0) * lat, lat,
+                   s.h1.data(), dec.first.out, Init::kBias, true, simd);
       run_tail(dec.tail, m, s.h1.data(), s.h2.data(), s.out.data());
       for (int i = 0; i < m; ++i) {
         for (int k = 0; k < 3; ++k) {
@@ -1076,6 +1086,7 @@ struct InferenceEngine::Impl {
     stats.num_nodes = n;
     stats.num_cloth = c;
     stats.edges_updated = edges_updated;
+    stats.last_forward_flops = flops.load(std::memory_order_relaxed);
     stats.body_skipped = !run_body;
     stats.buffer_bytes = buffer_bytes();
     return accelerations;

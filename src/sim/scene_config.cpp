@@ -154,8 +154,9 @@ SceneConfig SceneConfig::load(const std::string& path) {
   cfg.path = path;
   const YAML::Node root = load_yaml(path);
   const Where top{path, ""};
-  check_keys(root, top,
-             {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver"});
+  check_keys(
+      root, top,
+      {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver", "rest"});
   cfg.package_root = find_package_root(path);
   Resolver resolve{fs::absolute(path).parent_path().string(), {}};
   if (!cfg.package_root.empty()) resolve.packages["hood_cloth"] = cfg.package_root;
@@ -254,6 +255,16 @@ SceneConfig SceneConfig::load(const std::string& path) {
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
     read_opt(s, "max_line_search", w, cfg.newton.max_line_search);
   }
+  if (root["rest"]) {
+    const auto& r = root["rest"];
+    const auto w = top.sub("rest");
+    check_keys(r, w, {"enabled", "still_steps", "body_speed", "garment_speed", "wake_distance"});
+    read_opt(r, "enabled", w, cfg.rest.enabled);
+    read_opt(r, "still_steps", w, cfg.rest.still_steps);
+    read_opt(r, "body_speed", w, cfg.rest.body_speed);
+    read_opt(r, "garment_speed", w, cfg.rest.garment_speed);
+    read_opt(r, "wake_distance", w, cfg.rest.wake_distance);
+  }
   cfg.validate();
   return cfg;
 }
@@ -322,6 +333,16 @@ void SceneConfig::validate() const {
   if (network.threads < 0) {
     top.sub("solver.threads")
         .fail(fmt::format("{} is negative (0: one per hardware thread)", network.threads));
+  }
+  const auto rw = top.sub("rest");
+  if (rest.still_steps < 1)
+    rw.sub("still_steps").fail(fmt::format("{} is not >= 1", rest.still_steps));
+  const std::pair<const char*, double> speeds[] = {{"body_speed", rest.body_speed},
+                                                   {"garment_speed", rest.garment_speed},
+                                                   {"wake_distance", rest.wake_distance}};
+  for (const auto& [key, value] : speeds) {
+    if (!std::isfinite(value) || value < 0)
+      rw.sub(key).fail(fmt::format("{} m is not >= 0", value));
   }
   if (solver == "network") {
     const auto ww = top.sub("solver.weights");

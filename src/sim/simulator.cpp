@@ -174,7 +174,7 @@ Simulator::Simulator(const SceneModel& model) : model_(model) {
     } catch (const Error& e) {
       throw SceneError(fmt::format("{}: {}: {}", where, model.config.network.weights, e.what()));
     }
-    net_inputs_.resize(model.garments.size());
+    net_inputs_.reserve(model.garments.size());
     net_out_.resize(model.garments.size());
   }
 }
@@ -190,6 +190,26 @@ void Simulator::reset(SceneState& state) const {
     state.x_curr.push_back(g.cloth.rest);
   }
   state.last_reports.resize(model_.garments.size());
+  state.still_steps.assign(model_.garments.size(), 0);
+}
+
+bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int garment) const {
+  const RestConfig& rest = model_.config.rest;
+  const double limit2 = rest.body_speed * rest.body_speed;
+  const Points& x = state.x_curr[garment];
+  for (int v : model_.garments[garment].cloth.pinned) {
+    if ((work_[garment].pin_targets.row(v) - x.row(v)).squaredNorm() >= limit2) return false;
+  }
+  if (model_.body_faces.rows() == 0) return true;
+  const Eigen::RowVector3d lo = x.colwise().minCoeff().array() - rest.wake_distance;
+  const Eigen::RowVector3d hi = x.colwise().maxCoeff().array() + rest.wake_distance;
+  const Points& body = state.body.body;
+  for (Eigen::Index b = 0; b < body.rows(); ++b) {
+    const auto p = body.row(b);
+    if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+    if ((next.body.row(b) - p).squaredNorm() >= limit2) return false;
+  }
+  return true;
 }
 
 void Simulator::step(SceneState& state, const BodyFrame& next) {
@@ -213,9 +233,12 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     }
   }
   const double dt = model_.config.dt;
-  // Pin targets at t+1 and the potential of every garment: Newton minimises it, the network's
-  // prediction is measured with it.
-  for (size_t g = 0; g < model_.garments.size(); ++g) {
+  const size_t num_garments = model_.garments.size();
+  if (state.still_steps.size() != num_garments) state.still_steps.assign(num_garments, 0);
+  awake_.assign(num_garments, 1);
+  // Pin targets at t+1 and the potential of every awake garment: Newton minimises it, the
+  // network's prediction is measured with it.
+  for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
     const Points& x_curr = state.x_curr[g];
@@ -227,6 +250,22 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
             (frame * Vec3(pin.local.row(static_cast<Eigen::Index>(i)).transpose())).transpose();
       }
     }
+    const RestConfig& rest = model_.config.rest;
+    if (rest.enabled) {
+      // Still means the inputs and the garment itself, for still_steps steps in a row: a
+      // swinging garment is slow only for a moment at each turning point.
+      int& still = state.still_steps[g];
+      bool slow = inputs_still(state, next, static_cast<int>(g));
+      const double limit2 = rest.garment_speed * rest.garment_speed;
+      for (Eigen::Index v = 0; slow && v < x_curr.rows(); ++v) {
+        slow = garment.cloth.is_pinned(static_cast<int>(v)) ||
+               (x_curr.row(v) - state.x_prev[g].row(v)).squaredNorm() < limit2;
+      }
+      still = slow ? still + 1 : 0;
+      awake_[g] = still < rest.still_steps;
+    }
+    state.last_reports[g].asleep = !awake_[g];
+    if (!awake_[g]) continue;
     StepInputs& inputs = w.inputs;
     inputs = StepInputs();
     inputs.x_prev = &state.x_prev[g];
@@ -244,17 +283,23 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   if (engine_) {
     predict_network(state, next, has_body);
   } else {
-    for (size_t g = 0; g < model_.garments.size(); ++g) {
+    for (size_t g = 0; g < num_garments; ++g) {
+      if (!awake_[g]) continue;
       auto& w = work_[g];
       // Coasting: the natural first guess of an implicit step.
       w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
       state.last_reports[g].newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
     }
   }
-  for (size_t g = 0; g < model_.garments.size(); ++g) {
+  for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
     auto& report = state.last_reports[g];
+    if (!awake_[g]) {
+      // Held: x_{t+1} = x_t, so the next step starts at zero velocity.
+      state.x_prev[g] = state.x_curr[g];
+      continue;
+    }
     report.finite = w.x_next.allFinite();
     report.max_edge_strain = max_edge_strain(garment.cloth, w.x_next);
     report.max_penetration =
@@ -285,9 +330,11 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
   }
   // A state from before body_prev existed (or of another body size): the body at rest in time.
   const bool has_prev = state.body_prev.rows() == state.body.body.rows();
+  net_inputs_.clear();  // keeps its capacity
   for (size_t g = 0; g < model_.garments.size(); ++g) {
+    if (!awake_[g]) continue;
     const auto& garment = model_.garments[g];
-    GarmentStepInput& in = net_inputs_[g];
+    GarmentStepInput& in = net_inputs_.emplace_back();
     in = GarmentStepInput();
     in.graph = &garment.graph;
     in.x_prev = &state.x_prev[g];
@@ -304,12 +351,15 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
       in.body_grid = &body_grid_;
     }
   }
+  if (net_inputs_.empty()) return;
   engine_->predict(net_inputs_, &net_out_);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  size_t k = 0;
   for (size_t g = 0; g < model_.garments.size(); ++g) {
+    if (!awake_[g]) continue;
     auto& w = work_[g];
-    w.x_next = net_out_[g];  // same size after the first step: no allocation
+    w.x_next = net_out_[k++];  // same size after the first step: no allocation
     NewtonReport& r = state.last_reports[g].newton;
     r = NewtonReport();
     r.seconds = seconds;

@@ -45,7 +45,10 @@ struct EngineStats {
   int num_nodes = 0;               ///< nodes of the last batch (cloth + body)
   int num_cloth = 0;               ///< cloth nodes of the last batch
   std::int64_t edges_updated = 0;  ///< directed edge MLP evaluations of the last forward()
-  bool body_skipped = false;       ///< the last forward() skipped the body encoder (no body edges)
+  /// Floating-point operations of the last forward()'s matrix products (2 per multiply-add;
+  /// the elementwise work - ReLU, LayerNorm, gathers - is not counted).
+  std::int64_t last_forward_flops = 0;
+  bool body_skipped = false;  ///< the last forward() skipped the body encoder (no body edges)
   /// Times a workspace buffer had to grow (allocate); constant once every size has been seen.
   std::int64_t buffer_growths = 0;
   std::size_t buffer_bytes = 0;  ///< capacity of the workspace buffers, bytes

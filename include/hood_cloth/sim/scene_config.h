@@ -60,6 +60,21 @@ struct NetworkSolverConfig {
   int threads = 1;      ///< engine threads, the caller's included (0: one per hardware thread)
 };
 
+/// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and
+/// that barely moves is held where it is, skipping its solver (network or Newton) and contact
+/// queries, until its body neighbourhood or a pin frame moves again.
+struct RestConfig {
+  bool enabled = true;
+  /// Consecutive steps with the inputs and the garment still before the garment sleeps.
+  int still_steps = 15;
+  /// m per step: body vertices near the garment and pin targets moving less than this are still.
+  double body_speed = 1e-4;
+  /// m per step: a garment whose fastest free vertex moves less than this is still.
+  double garment_speed = 5e-4;
+  /// m: body vertices within this distance of the garment's bounding box count as near.
+  double wake_distance = 0.05;
+};
+
 struct SceneConfig {
   std::string name;
   std::string path;          ///< the YAML file this was read from
@@ -73,6 +88,7 @@ struct SceneConfig {
   std::string solver = "newton";  ///< "newton" (the reference) or "network"
   NewtonOptions newton;           ///< solver.* of the Newton solver
   NetworkSolverConfig network;    ///< solver.weights, solver.threads of the network solver
+  RestConfig rest;                ///< rest.* (both solvers)
 
   /// Reads and validates a scene file. Relative paths resolve against the file's folder,
   /// package://hood_cloth/... against the package root. Garments may be given inline or as

@@ -96,6 +96,9 @@ struct GarmentStepReport {
   double max_penetration = 0;  ///< m, deepest garment vertex inside the body (>= 0)
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
   bool finite = true;
+  /// The rest switch held the garment this step (no solver ran; the other fields are the last
+  /// solved step's).
+  bool asleep = false;
 };
 
 /// What changes during a run.
@@ -106,6 +109,9 @@ struct SceneState {
   Points body_prev;                    ///< the body at the previous step (world, m)
   std::vector<Points> x_prev, x_curr;  ///< per garment, m
   std::vector<GarmentStepReport> last_reports;
+  /// Per garment, consecutive steps with its body neighbourhood, pins and free vertices still
+  /// (rest switch).
+  std::vector<int> still_steps;
 };
 
 /// Owns the per-garment solvers and scratch buffers (allocated once; with the network solver
@@ -123,8 +129,12 @@ class Simulator {
   void reset(SceneState& state) const;
   /// Advances every garment by one step of the scene's config.dt (s) from state.body to `next`
   /// (next.time is only recorded as the new state.time): Newton's implicit step per garment, or
-  /// the network's prediction for all garments in one batch (x_{t-1}, x_t, pin targets at
-  /// t+1, lumped masses, materials, dt, the body at t-1, t, t+1). Fills state.last_reports.
+  /// the network's prediction for all awake garments in one batch (x_{t-1}, x_t, pin targets at
+  /// t+1, lumped masses, materials, dt, the body at t-1, t, t+1). With config.rest.enabled, a
+  /// garment whose pins and nearby body vertices moved less than rest.body_speed and whose free
+  /// vertices moved less than rest.garment_speed per step, for rest.still_steps steps in a row,
+  /// is held in place at zero velocity (asleep) until its pins or nearby body move again.
+  /// Fills state.last_reports.
   /// Throws Error on a frame-count or body-size mismatch; ModelError when the network rejects
   /// the inputs.
   void step(SceneState& state, const BodyFrame& next);
@@ -151,7 +161,9 @@ class Simulator {
   PointGrid body_grid_;
   bool grid_built_ = false;
   Eigen::VectorXd gradient_;
+  std::vector<char> awake_;  // per garment, this step
   void predict_network(SceneState& state, const BodyFrame& next, bool has_body);
+  bool inputs_still(const SceneState& state, const BodyFrame& next, int garment) const;
 };
 
 /// Measures of a garment configuration against the body and its rest shape.
