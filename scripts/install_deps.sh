@@ -25,8 +25,8 @@ packages=(
   rviz xvfb x11-apps netpbm
   # geometry, config, command line
   libassimp-dev libeigen3-dev libpng-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  # learning: libtorch (CPU) with a fast BLAS
-  libtorch-dev libopenblas0-pthread
+  # learning: libtorch (CPU) with a fast BLAS; gloo's headers for c10d's ProcessGroupGloo
+  libtorch-dev libopenblas0-pthread libgloo-dev
   # the Newton reference's sparse Cholesky (CHOLMOD), benchmarks
   libsuitesparse-dev libbenchmark-dev
 )

@@ -13,3 +13,9 @@ garments:
 solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # The trained network instead (or hood_sim --solver network --weights MODEL):
 # solver: {type: network, weights: package://hood_cloth/models/default/model.safetensors, threads: 1}
+# Optional, defaults shown (sim/scene_config.h): the rest switch (both solvers) holds a still
+# garment with no solver run until its pins or the body near it move; the fallback guard
+# (network solver) replaces a network step that is not finite, overstretched or deep in the
+# body with Newton's step of the same state.
+# rest: {enabled: true, still_steps: 15, body_speed: 1.0e-4, garment_speed: 5.0e-4, wake_distance: 0.05}
+# fallback: {enabled: true, max_edge_strain: 1.0, max_penetration: 0.02}

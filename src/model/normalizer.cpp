@@ -66,8 +66,9 @@ std::vector<double> FeatureNormalizer::stddev() const {
   if (count_ <= 0.0) return s;
   const std::vector<double> m = mean();
   for (size_t c = 0; c < s.size(); ++c) {
-    const double var = std::max(sum_squares_[c] / count_ - m[c] * m[c], 0.0);
-    s[c] = std::max(std::sqrt(var), kStdEpsilon);
+    const double std = std::sqrt(std::max(sum_squares_[c] / count_ - m[c] * m[c], 0.0));
+    const bool constant = std <= kConstantRelative * std::abs(m[c]) || std == 0.0;
+    s[c] = constant ? 1.0 : std::max(std, kStdEpsilon);
   }
   return s;
 }

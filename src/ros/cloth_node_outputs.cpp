@@ -112,6 +112,7 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
   TriangleBVH bvh;
   if (has_body) bvh = TriangleBVH(state.body.body, model.body_faces);
   bool unconverged = false;
+  std::string fell_back;  // garments whose last network step Newton replaced
   for (size_t g = 0; g < model.garments.size(); ++g) {
     const auto& name_g = model.garments[g].name;
     const auto& r = state.last_reports[g];
@@ -131,6 +132,12 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
     if (model.network) {
       // How far the prediction is from the implicit step's optimum (0 there).
       status.add(name_g + ": potential gradient at the prediction [J/m]", r.newton.gradient_norm);
+      status.add(name_g + ": network steps replaced by Newton",
+                 g < state.fallback_steps.size() ? state.fallback_steps[g] : 0);
+      if (r.fallback) {
+        fell_back +=
+            fmt::format("{}{} ({})", fell_back.empty() ? "" : ", ", name_g, r.fallback_reason);
+      }
     } else {
       status.add(name_g + ": Newton iterations", r.newton.iterations);
       status.add(name_g + ": converged",
@@ -142,6 +149,7 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
     status.add(name_g + ": max edge strain [%]", 100.0 * r.max_edge_strain);
     status.add(name_g + ": max vertex speed [m/s]", max_speed);
     status.add(name_g + ": pin sets", model.garments[g].pins.size());
+    status.add(name_g + ": asleep (rest switch)", r.asleep ? "yes" : "no");
   }
 
   if (stats.failures > 0) {
@@ -154,6 +162,10 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
                     stats.dropped, stats.last_problem.c_str());
   } else if (running && stats.steps > 0 && rtf < 1.0) {
     status.summaryf(DiagnosticStatus::WARN, "slower than real time (factor %.2f)", rtf);
+  } else if (!fell_back.empty()) {
+    status.summaryf(DiagnosticStatus::WARN,
+                    "the network's last step was rejected and replaced by Newton's for: %s",
+                    fell_back.c_str());
   } else if (running && unconverged) {
     status.summary(DiagnosticStatus::WARN, "Newton did not converge in the last step");
   } else if (sleeping) {

@@ -154,9 +154,9 @@ SceneConfig SceneConfig::load(const std::string& path) {
   cfg.path = path;
   const YAML::Node root = load_yaml(path);
   const Where top{path, ""};
-  check_keys(
-      root, top,
-      {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver", "rest"});
+  check_keys(root, top,
+             {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver",
+              "rest", "fallback"});
   cfg.package_root = find_package_root(path);
   Resolver resolve{fs::absolute(path).parent_path().string(), {}};
   if (!cfg.package_root.empty()) resolve.packages["hood_cloth"] = cfg.package_root;
@@ -265,6 +265,14 @@ SceneConfig SceneConfig::load(const std::string& path) {
     read_opt(r, "garment_speed", w, cfg.rest.garment_speed);
     read_opt(r, "wake_distance", w, cfg.rest.wake_distance);
   }
+  if (root["fallback"]) {
+    const auto& f = root["fallback"];
+    const auto w = top.sub("fallback");
+    check_keys(f, w, {"enabled", "max_edge_strain", "max_penetration"});
+    read_opt(f, "enabled", w, cfg.fallback.enabled);
+    read_opt(f, "max_edge_strain", w, cfg.fallback.max_edge_strain);
+    read_opt(f, "max_penetration", w, cfg.fallback.max_penetration);
+  }
   cfg.validate();
   return cfg;
 }
@@ -344,6 +352,11 @@ void SceneConfig::validate() const {
     if (!std::isfinite(value) || value < 0)
       rw.sub(key).fail(fmt::format("{} m is not >= 0", value));
   }
+  const auto fw = top.sub("fallback");
+  if (!std::isfinite(fallback.max_edge_strain) || fallback.max_edge_strain <= 0)
+    fw.sub("max_edge_strain").fail(fmt::format("{} is not > 0", fallback.max_edge_strain));
+  if (!std::isfinite(fallback.max_penetration) || fallback.max_penetration <= 0)
+    fw.sub("max_penetration").fail(fmt::format("{} m is not > 0", fallback.max_penetration));
   if (solver == "network") {
     const auto ww = top.sub("solver.weights");
     if (network.weights.empty())

@@ -6,12 +6,16 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/model/engine.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
 
 SceneModel SceneModel::build(const SceneConfig& config) {
   SceneModel model;
@@ -191,6 +195,7 @@ void Simulator::reset(SceneState& state) const {
   }
   state.last_reports.resize(model_.garments.size());
   state.still_steps.assign(model_.garments.size(), 0);
+  state.fallback_steps.assign(model_.garments.size(), 0);
 }
 
 bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int garment) const {
@@ -235,6 +240,7 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   const double dt = model_.config.dt;
   const size_t num_garments = model_.garments.size();
   if (state.still_steps.size() != num_garments) state.still_steps.assign(num_garments, 0);
+  if (state.fallback_steps.size() != num_garments) state.fallback_steps.assign(num_garments, 0);
   awake_.assign(num_garments, 1);
   // Pin targets at t+1 and the potential of every awake garment: Newton minimises it, the
   // network's prediction is measured with it.
@@ -300,11 +306,37 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       state.x_prev[g] = state.x_curr[g];
       continue;
     }
-    report.finite = w.x_next.allFinite();
-    report.max_edge_strain = max_edge_strain(garment.cloth, w.x_next);
-    report.max_penetration =
-        has_body ? max_penetration(w.x_next, bvh_next_, model_.config.physics.contact_search_radius)
-                 : 0.0;
+    const auto measure = [&] {
+      report.finite = w.x_next.allFinite();
+      report.max_edge_strain = report.finite ? max_edge_strain(garment.cloth, w.x_next) : kInf;
+      report.max_penetration =
+          has_body && report.finite
+              ? max_penetration(w.x_next, bvh_next_, model_.config.physics.contact_search_radius)
+              : (report.finite ? 0.0 : kInf);
+    };
+    measure();
+    report.fallback = false;
+    report.fallback_reason = "";
+    const FallbackConfig& guard = model_.config.fallback;
+    if (engine_ && guard.enabled) {
+      const char* reason = !report.finite                                   ? "non-finite"
+                           : report.max_edge_strain > guard.max_edge_strain ? "edge strain"
+                           : report.max_penetration > guard.max_penetration ? "penetration"
+                                                                            : nullptr;
+      if (reason != nullptr) {
+        // Newton's step of the same state (the potential is prepared) instead of garbage.
+        report.fallback = true;
+        report.fallback_reason = reason;
+        ++state.fallback_steps[g];
+        w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
+        report.newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+        measure();
+        if (!report.finite) {
+          w.x_next = state.x_curr[g];
+          measure();
+        }
+      }
+    }
     state.x_prev[g].swap(state.x_curr[g]);
     state.x_curr[g].swap(w.x_next);
   }

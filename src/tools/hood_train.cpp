@@ -1,7 +1,9 @@
 // hood_train: self-supervised HOOD training on the default scene (method doc section 5).
 //   hood_train --config config/train/default.yaml --output-dir out/train [--iterations N]
 // Resumes from <output-dir>/checkpoint.safetensors when present (unless --fresh). Ctrl-C stops
-// after the current iteration with a checkpoint.
+// after the current iteration with a checkpoint. Data-parallel over N processes (trainer.h):
+//   hood_train ... --world-size N --rank R --master-addr HOST --master-port PORT
+// (or torchrun's RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT environment variables).
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -27,6 +29,22 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--iterations", iterations, "total iterations to reach (default: the config's)");
   app.add_flag("--fresh", fresh, "ignore an existing checkpoint and start over");
+  hood_cloth::DistributedOptions distributed;
+  try {
+    distributed = hood_cloth::DistributedOptions::from_environment(distributed);
+  } catch (const std::exception& e) {
+    std::cerr << "hood_train: " << e.what() << std::endl;
+    return 1;
+  }
+  app.add_option("--world-size", distributed.world_size,
+                 "processes of a data-parallel job (default: $WORLD_SIZE or 1)");
+  app.add_option("--rank", distributed.rank, "this process's rank in [0, world size)");
+  app.add_option("--master-addr", distributed.master_addr,
+                 "host of rank 0, where the processes meet (default: $MASTER_ADDR or 127.0.0.1)");
+  app.add_option("--master-port", distributed.master_port,
+                 "TCP port of the rendezvous on the master (default: $MASTER_PORT or 29500)");
+  app.add_option("--dist-timeout", distributed.timeout_seconds,
+                 "s to wait for the other processes (rendezvous and each step)");
   CLI11_PARSE(app, argc, argv);
   try {
     const hood_cloth::TrainConfig config = hood_cloth::TrainConfig::load(config_path);
@@ -35,6 +53,7 @@ int main(int argc, char** argv) {
     options.iterations = iterations;
     options.resume = !fresh;
     options.log = &std::cout;
+    options.distributed = distributed;
     // Ctrl-C / SIGTERM: finish the iteration, write the checkpoint and the model, exit.
     std::signal(SIGINT, [](int) { interrupted = true; });
     std::signal(SIGTERM, [](int) { interrupted = true; });

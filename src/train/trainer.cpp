@@ -91,6 +91,8 @@ struct Trainer::Impl {
   GraphBuilder builder;
   GraphBatch batch;
   std::mt19937_64 rng;
+  std::unique_ptr<Communicator> comm;
+  int rank = 0, world_size = 1, local_batch = 0;
   std::int64_t iteration = 0;
   std::int64_t target = 0;
   std::vector<LossRow> history;
@@ -109,6 +111,16 @@ struct Trainer::Impl {
     config.validate();
     if (train_motions.empty()) throw TrainError("hood_train: no training motions");
     if (options.output_dir.empty()) throw TrainError("hood_train: no output folder given");
+    options.distributed.validate();
+    rank = options.distributed.rank;
+    world_size = options.distributed.world_size;
+    if (config.batch_size % world_size != 0) {
+      throw TrainError(fmt::format(
+          "hood_train: training.batch_size {} (the combined batch) does not divide by the world "
+          "size {}",
+          config.batch_size, world_size));
+    }
+    local_batch = config.batch_size / world_size;
     std::error_code ec;
     fs::create_directories(out_dir, ec);
     if (ec || !fs::is_directory(out_dir)) {
@@ -127,6 +139,78 @@ struct Trainer::Impl {
         net->parameters(), torch::optim::AdamOptions(config.learning_rate));
     if (config.warmup_iterations == 0) norm.freeze();
     if (options.resume && fs::exists(out_dir / kCheckpoint)) resume();
+    comm = std::make_unique<Communicator>(options.distributed);
+    if (world_size > 1) check_ranks_agree();
+  }
+
+  // Every rank must start from the same iteration and parameters (the same checkpoint).
+  void check_ranks_agree() {
+    double checksum = 0;
+    for (const auto& p : net->parameters()) checksum += p.sum().item<double>();
+    torch::Tensor mine = torch::tensor({static_cast<double>(iteration), checksum}, torch::kFloat64);
+    torch::Tensor all = mine.clone();
+    comm->all_reduce_sum(all);
+    const torch::Tensor expected = mine * static_cast<double>(world_size);
+    if (!torch::allclose(all, expected, 1e-12, 0.0)) {
+      throw TrainError(fmt::format(
+          "hood_train: rank {} starts at iteration {} but the ranks disagree on the iteration "
+          "or the parameters (each rank must resume from the same checkpoint in its "
+          "--output-dir, or none)",
+          rank, iteration));
+    }
+  }
+
+  // The sum over ranks of a vector of doubles, in place.
+  void sum_over_ranks(std::vector<double>& v) {
+    if (world_size == 1 || v.empty()) return;
+    torch::Tensor t =
+        torch::from_blob(v.data(), {static_cast<std::int64_t>(v.size())}, torch::kFloat64).clone();
+    comm->all_reduce_sum(t);
+    std::copy(t.data_ptr<double>(), t.data_ptr<double>() + v.size(), v.begin());
+  }
+
+  // Averages the gradients over the ranks: flattened into one buffer, one all-reduce.
+  void average_gradients() {
+    if (world_size == 1) return;
+    std::vector<torch::Tensor> grads;
+    for (auto& p : net->parameters()) {
+      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      grads.push_back(p.grad().reshape({-1}));
+    }
+    torch::Tensor flat = torch::cat(grads);
+    comm->all_reduce_sum(flat);
+    flat.div_(static_cast<double>(world_size));
+    std::int64_t offset = 0;
+    for (auto& p : net->parameters()) {
+      const std::int64_t n = p.numel();
+      p.mutable_grad().copy_(flat.narrow(0, offset, n).view_as(p));
+      offset += n;
+    }
+  }
+
+  // Combines the ranks' warm-up statistics (sums and counts add up) before the freeze.
+  void combine_normalizers() {
+    if (world_size == 1) return;
+    std::vector<FeatureNormalizer*> all{&norm.node, &norm.body_edge, &norm.output};
+    for (auto& e : norm.edge) all.push_back(&e);
+    std::vector<double> packed;
+    for (const FeatureNormalizer* f : all) {
+      packed.push_back(f->count());
+      packed.insert(packed.end(), f->sum().begin(), f->sum().end());
+      packed.insert(packed.end(), f->sum_squares().begin(), f->sum_squares().end());
+    }
+    sum_over_ranks(packed);
+    size_t at = 0;
+    for (FeatureNormalizer* f : all) {
+      const size_t n = static_cast<size_t>(f->size());
+      const double count = packed[at++];
+      std::vector<double> sum(packed.begin() + at, packed.begin() + at + n);
+      at += n;
+      std::vector<double> squares(packed.begin() + at, packed.begin() + at + n);
+      at += n;
+      *f =
+          FeatureNormalizer::from_sums(f->size(), count, std::move(sum), std::move(squares), false);
+    }
   }
 
   void resume() {
@@ -165,7 +249,8 @@ struct Trainer::Impl {
   }
 
   void log(const std::string& line) const {
-    if (options.log != nullptr) *options.log << "[hood_train] " << line << std::endl;
+    if (options.log == nullptr || rank != 0) return;
+    *options.log << "[hood_train] " << line << std::endl;
   }
 
   double learning_rate(std::int64_t it) const {
@@ -225,9 +310,11 @@ struct Trainer::Impl {
                  physics_loss(cloth[i], st, seqs[i]->potential().params(), x_next.narrow(0, off, n))
                      .total();
         }
-        loss = loss / static_cast<double>(seqs.size());
+        loss = loss / static_cast<double>(seqs.size());  // the combined batch's mean, once
+                                                         // averaged over the ranks
         optimizer->zero_grad();
         loss.backward();
+        average_gradients();
         const double max_norm =
             config.grad_clip > 0 ? config.grad_clip : std::numeric_limits<double>::infinity();
         const double grad_norm = torch::nn::utils::clip_grad_norm_(net->parameters(), max_norm);
@@ -270,17 +357,41 @@ struct Trainer::Impl {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(row.learning_rate);
     }
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    std::vector<std::unique_ptr<Sequence>> seqs;
-    std::vector<ClothTensors> cloth;
+    // The combined batch is drawn from the trainer's generator whatever the world size: per
+    // sequence a settle decision and a seed of its own; this rank builds its share.
+    std::vector<std::pair<bool, std::uint64_t>> draws;
     for (int b = 0; b < config.batch_size; ++b) {
       const bool settle =
           (row.rollout_steps > 1 && !config.moving_starts) || u(rng) < config.settle_probability;
-      seqs.push_back(make_sequence(rng, row.rollout_steps, settle, row.collision_weight));
+      draws.emplace_back(settle, rng());
+    }
+    std::vector<std::unique_ptr<Sequence>> seqs;
+    std::vector<ClothTensors> cloth;
+    for (int b = rank * local_batch; b < (rank + 1) * local_batch; ++b) {
+      std::mt19937_64 r(draws[static_cast<size_t>(b)].second);
+      seqs.push_back(make_sequence(r, row.rollout_steps, draws[static_cast<size_t>(b)].first,
+                                   row.collision_weight));
       cloth.push_back(ClothTensors::build(seqs.back()->cloth(), config.physics, torch::kFloat32));
     }
     for (int k = 0; k < row.rollout_steps; ++k) step(seqs, cloth, row.warmup, !row.warmup, &row);
+    if (world_size > 1) {
+      // The log row of the combined batch: each rank's terms are means over its share. (Rows of
+      // warm-up iterations differ from a single process's: until the freeze each rank
+      // normalises with the statistics of its own share; the parameters do not change then.)
+      std::vector<double> sums(row.terms.begin(), row.terms.end());
+      sums.push_back(row.total);
+      sums.push_back(row.excess);
+      sums.push_back(static_cast<double>(row.skipped_updates));
+      sum_over_ranks(sums);
+      const size_t nt = row.terms.size();
+      for (size_t t = 0; t < nt; ++t) row.terms[t] = sums[t] / world_size;
+      row.total = sums[nt] / world_size;
+      row.excess = sums[nt + 1] / world_size;
+      row.skipped_updates = static_cast<int>(sums[nt + 2] / world_size);
+    }
     ++iteration;
     if (row.warmup && iteration >= config.warmup_iterations) {
+      combine_normalizers();
       norm.freeze();
       log(fmt::format("normaliser statistics frozen after {} warm-up iterations", iteration));
     }
@@ -320,6 +431,7 @@ struct Trainer::Impl {
   }
 
   void save_checkpoint() const {
+    if (rank != 0) return;  // rank 0 writes the output folder
     TensorFile f = model_to_tensors(model("checkpoint"));
     std::ostringstream rs;
     rs << rng;
@@ -336,12 +448,14 @@ struct Trainer::Impl {
   }
 
   void write_csv() const {
+    if (rank != 0) return;
     std::string text = std::string(kCsvHeader) + "\n";
     for (const LossRow& r : history) text += csv_row(r) + "\n";
     write_file_atomically((out_dir / kCsv).string(), text);
   }
 
   void plot() const {
+    if (rank != 0) return;
     std::vector<PlotPanel> panels(6);
     panels[0].title = "excess vs coasting (J)";
     panels[1].title = "stretch (J)";
@@ -368,13 +482,15 @@ struct Trainer::Impl {
   TrainResult run() {
     TrainResult result;
     result.start_iteration = iteration;
-    {
+    if (rank == 0) {
       std::ofstream cfg(out_dir / "config.yaml");
       cfg << "# effective configuration of this run (hood_train)\n" << config.to_yaml();
     }
-    log(fmt::format("training {} -> {} iterations, batch {}, {} torch threads, output {}",
-                    iteration, target, config.batch_size, torch::get_num_threads(),
-                    out_dir.string()));
+    log(fmt::format(
+        "training {} -> {} iterations, batch {}, {} torch threads, output {}{}", iteration, target,
+        config.batch_size, torch::get_num_threads(), out_dir.string(),
+        world_size > 1 ? fmt::format(", {} processes ({} sequences each)", world_size, local_batch)
+                       : std::string()));
     const auto start = std::chrono::steady_clock::now();
     auto window_start = start;
     std::int64_t window_iterations = 0;
@@ -383,7 +499,14 @@ struct Trainer::Impl {
       const LossRow row = iterate();
       result.rows.push_back(row);
       ++window_iterations;
-      const bool stop = options.stop_requested && options.stop_requested();
+      bool stop = options.stop_requested && options.stop_requested();
+      if (world_size > 1) {
+        // Any rank asked to stop: all stop after the same iteration (else the others would
+        // wait for it in the next collective).
+        std::vector<double> flag{stop ? 1.0 : 0.0};
+        sum_over_ranks(flag);
+        stop = flag[0] > 0;
+      }
       const bool last = iteration >= target || stop;
       if (iteration % config.log_every == 0 || last) {
         const auto now = std::chrono::steady_clock::now();
@@ -428,6 +551,7 @@ struct Trainer::Impl {
   }
 
   void write_model(bool final_model) const {
+    if (rank != 0) return;
     save_model(model(final_model ? "final" : "intermediate"), (out_dir / kModel).string());
   }
 };

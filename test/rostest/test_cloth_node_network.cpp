@@ -84,6 +84,7 @@ TEST_F(NetworkNode, PublishesAMeshPerInputFrame) {
   std::map<uint64_t, GarmentMesh::ConstPtr> meshes;
   long non_finite = 0;
   std::string solver;
+  long fallbacks = -1;
   ros::Subscriber mesh_sub =
       nh.subscribe<GarmentMesh>("/net_cloth/flag/mesh", 100, [&](const GarmentMesh::ConstPtr& m) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -97,6 +98,9 @@ TEST_F(NetworkNode, PublishesAMeshPerInputFrame) {
           if (s.name.rfind("cloth_net: ", 0) != 0) continue;
           for (const auto& kv : s.values) {
             if (kv.key == "solver") solver = kv.value;
+            if (kv.key == "flag: network steps replaced by Newton") {
+              fallbacks = std::stol(kv.value);
+            }
           }
         }
       });
@@ -155,6 +159,9 @@ TEST_F(NetworkNode, PublishesAMeshPerInputFrame) {
   std::lock_guard<std::mutex> lock(mutex);
   EXPECT_EQ(solver.rfind("network (", 0), 0u) << solver;
   EXPECT_NE(solver.find("model.safetensors"), std::string::npos) << solver;
+  // The random network's steps stretch the flag beyond the guard's bound: the node published
+  // Newton's steps instead, and says so.
+  EXPECT_GT(fallbacks, 0);
 }
 
 TEST_F(NetworkNode, BadWeightsFailAtStartUp) {

@@ -61,7 +61,10 @@ struct NetworkScene {
                       "  - name: strip\n    mesh: strip.obj\n"
                       "    material: {area_density: 0.3, bending: 1.0e-6}\n"
                       "solver: {type: network, weights: model.safetensors" +
-                          solver_extra + "}\n");
+                          solver_extra +
+                          "}\n"
+                          // The random network's steps are garbage the guard would replace.
+                          "fallback: {enabled: false}\n");
   }
 };
 

@@ -13,8 +13,14 @@ namespace hood_cloth {
 /// Running mean and standard deviation of `size` feature columns; standardises rows with them.
 class FeatureNormalizer {
  public:
-  /// Smallest standard deviation used (HOOD's std_epsilon): a constant column maps to 0.
+  /// Smallest standard deviation used (HOOD's std_epsilon).
   static constexpr double kStdEpsilon = 1e-8;
+  /// A column whose standard deviation is at most this fraction of its mean's magnitude (or
+  /// exactly 0) did not vary while accumulated: its std is taken as 1, so it is only centred.
+  /// Clamping it to kStdEpsilon instead would blow any later different value up by 1e8 (dt when
+  /// every warm-up step settled, velocities when all started at rest), and whether the computed
+  /// variance is 0 or rounding noise depends on the summation order.
+  static constexpr double kConstantRelative = 1e-6;
 
   FeatureNormalizer() = default;
   /// A normaliser of `size` columns (>= 1) with no statistics (mean 0, std 1 until accumulated).

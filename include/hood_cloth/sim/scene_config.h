@@ -75,6 +75,16 @@ struct RestConfig {
   double wake_distance = 0.05;
 };
 
+/// The network guard (scene key `fallback`): a network step whose garment is not finite,
+/// stretches an edge or sinks a vertex into the body beyond these bounds is not published;
+/// Newton's implicit step of the same state replaces it for that garment (and when that fails
+/// too, the garment holds its state).
+struct FallbackConfig {
+  bool enabled = true;
+  double max_edge_strain = 1.0;   ///< max |l / l_rest - 1| over mesh edges (1: twice the length)
+  double max_penetration = 0.02;  ///< m, deepest garment vertex inside the body
+};
+
 struct SceneConfig {
   std::string name;
   std::string path;          ///< the YAML file this was read from
@@ -89,6 +99,7 @@ struct SceneConfig {
   NewtonOptions newton;           ///< solver.* of the Newton solver
   NetworkSolverConfig network;    ///< solver.weights, solver.threads of the network solver
   RestConfig rest;                ///< rest.* (both solvers)
+  FallbackConfig fallback;        ///< fallback.* (network solver)
 
   /// Reads and validates a scene file. Relative paths resolve against the file's folder,
   /// package://hood_cloth/... against the package root. Garments may be given inline or as

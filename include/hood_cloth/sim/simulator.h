@@ -99,6 +99,11 @@ struct GarmentStepReport {
   /// The rest switch held the garment this step (no solver ran; the other fields are the last
   /// solved step's).
   bool asleep = false;
+  /// The network's step broke a config.fallback bound (fallback_reason says which) and
+  /// Newton's step replaced it (newton is then Newton's report), or, when Newton failed too,
+  /// the garment held its state.
+  bool fallback = false;
+  const char* fallback_reason = "";  ///< static text: "non-finite", "edge strain", "penetration"
 };
 
 /// What changes during a run.
@@ -112,6 +117,8 @@ struct SceneState {
   /// Per garment, consecutive steps with its body neighbourhood, pins and free vertices still
   /// (rest switch).
   std::vector<int> still_steps;
+  /// Per garment, steps whose network prediction the fallback replaced, since reset().
+  std::vector<std::int64_t> fallback_steps;
 };
 
 /// Owns the per-garment solvers and scratch buffers (allocated once; with the network solver

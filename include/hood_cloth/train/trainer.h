@@ -16,6 +16,7 @@
 
 #include "hood_cloth/body/motion.h"
 #include "hood_cloth/physics/potential.h"
+#include "hood_cloth/train/distributed.h"
 #include "hood_cloth/train/train_config.h"
 
 namespace hood_cloth {
@@ -58,6 +59,14 @@ struct TrainOptions {
   /// Polled by run() after every iteration; true ends the run early, with the checkpoint, the
   /// model and the plot written as at the end (e.g. on ROS shutdown). Empty: never.
   std::function<bool()> stop_requested;
+  /// Data-parallel training (distributed.h): this process's rank in a job of world_size
+  /// processes, all started with the same config. The config's batch_size is the combined batch
+  /// (it must divide by world_size): each rank builds its share of the same sequences a single
+  /// process would draw, the gradients are averaged over the ranks before every update, so N
+  /// processes follow the single-process run up to float rounding; rank 0 alone writes the
+  /// output folder and logs. Every rank resumes from its own output_dir (one shared folder, or
+  /// copies of rank 0's checkpoint), and the ranks check that they resumed the same state.
+  DistributedOptions distributed;
 };
 
 /// Summary of a run.

@@ -105,6 +105,17 @@ TrainerNode::TrainerNode(ros::NodeHandle nh, ros::NodeHandle pnh) : impl_(new Im
   if (!(m.wait_for_subscribers >= 0)) {
     throw ParamError(fmt::format("{}: must be >= 0 s", pnh.resolveName("wait_for_subscribers")));
   }
+  // Data-parallel training (trainer.h): one trainer_node per rank, e.g. from train.launch.
+  DistributedOptions& d = m.options.distributed;
+  d.world_size = param<int>(pnh, "world_size", 1, "an integer");
+  d.rank = param<int>(pnh, "rank", 0, "an integer");
+  d.master_addr = param<std::string>(pnh, "master_addr", d.master_addr, "a string");
+  d.master_port = param<int>(pnh, "master_port", d.master_port, "an integer");
+  try {
+    d.validate();
+  } catch (const TrainError& e) {
+    throw ParamError(fmt::format("{}: {}", pnh.resolveName("world_size"), e.what()));
+  }
   m.options.log = &std::cout;
   m.options.motions =
       read_training_motions(m.config.train_motions, m.config.held_out_motions, config_file);
