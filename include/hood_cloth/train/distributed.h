@@ -26,8 +26,8 @@ struct DistributedOptions {
   /// Throws TrainError naming the bad value.
   void validate() const;
   /// The options from the environment variables RANK, WORLD_SIZE, MASTER_ADDR and MASTER_PORT
-  /// where they are set (as torchrun sets them), else those of `defaults`. Throws TrainError on a value
-  /// that is not a number.
+  /// where they are set (as torchrun sets them), else those of `defaults`. Throws TrainError on a
+  /// value that is not a number.
   static DistributedOptions from_environment(DistributedOptions defaults);
 };
 
