@@ -1,7 +1,7 @@
 // hood_eval: a trained HOOD network against the Newton reference on held-out motions and a
 // held-out garment (one-step energy ratio, rollouts, baselines). Prints a table, writes JSON.
 //   hood_eval --config config/train/default.yaml --model out/train/model.safetensors
-//             [--output eval.json] [--frames 300] [--garments cape,skirt]
+//             [--output eval.json] [--csv one_step.csv] [--frames 300] [--garments cape,skirt]
 #include <CLI/CLI.hpp>
 
 #include <fstream>
@@ -14,13 +14,14 @@
 int main(int argc, char** argv) {
   hood_cloth::reexec_with_passive_openmp(argv);
   CLI::App app{"Evaluate a trained HOOD network against the implicit Newton reference"};
-  std::string config_path, model_path, output;
+  std::string config_path, model_path, output, csv;
   int frames = 0;
   std::vector<std::string> garments;
   app.add_option("--config", config_path, "training configuration (YAML; its evaluation keys)")
       ->required();
   app.add_option("--model", model_path, "model file written by hood_train")->required();
   app.add_option("--output", output, "write the results as JSON here");
+  app.add_option("--csv", csv, "write the one-step results (r, RMS, ms per step) as CSV here");
   app.add_option("--frames", frames, "rollout frames (default: the config's)");
   app.add_option("--garments", garments, "garments to evaluate (default: the config's)")
       ->delimiter(',');
@@ -40,6 +41,11 @@ int main(int argc, char** argv) {
       std::ofstream out(output);
       out << hood_cloth::eval_json(result) << "\n";
       if (!out) throw hood_cloth::Error("hood_eval: cannot write " + output);
+    }
+    if (!csv.empty()) {
+      std::ofstream out(csv);
+      out << hood_cloth::eval_one_step_csv(result);
+      if (!out) throw hood_cloth::Error("hood_eval: cannot write " + csv);
     }
   } catch (const std::exception& e) {
     std::cerr << "hood_eval: " << e.what() << std::endl;

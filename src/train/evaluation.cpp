@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 
+#include "hood_cloth/model/engine.h"
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/sim/simulator.h"
@@ -80,9 +81,16 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
   const std::vector<int> held_out = data.motion_indices(true);
   if (held_out.empty()) throw TrainError("hood_eval: the default scene has no held-out motions");
   NewtonSolver newton;
-  NewtonOptions one_iteration;
-  one_iteration.max_iterations = 1;
-  NewtonSolver newton1(one_iteration);
+  // Newton stopped after k iterations: the run-time / error ladder of the reference solver.
+  std::vector<std::pair<std::string, NewtonSolver>> truncated;
+  for (int k : {1, 2, 3, 5}) {
+    NewtonOptions o;
+    o.max_iterations = k;
+    truncated.emplace_back(fmt::format("newton_{}", k), NewtonSolver(o));
+  }
+  NewtonSolver& newton1 = truncated.front().second;
+  // The product's runtime (parity with the libtorch network: test_train EngineParity).
+  InferenceEngine engine(model);
 
   EvalResult result;
   result.model_path = model_path;
@@ -114,7 +122,9 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::vector<Points> reference;
       std::map<std::string, std::vector<double>> ratios;
       std::map<std::string, std::pair<double, int>> sq;
-      const std::vector<std::string> one_step_methods{"network", "coasting", "newton_1"};
+      std::vector<std::string> one_step_methods{"network", "coasting"};
+      for (const auto& t : truncated) one_step_methods.push_back(t.first);
+      std::map<std::string, std::vector<double>> step_ms;
       RolloutStats newton_stats;
       newton_stats.method = "newton";
       newton_stats.frames = frames;
@@ -135,12 +145,25 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
             const double e_star = pot.value(x);
             const Points x_in = coast(ref);
             const double denom = pot.value(x_in) - e_star;
-            Points y = x_in;
-            newton1.solve(pot, ref.step_inputs(), y);
-            const std::map<std::string, Points> candidates{
-                {"network", predictor.predict({ref.graph_input()}).front()},
-                {"coasting", x_in},
-                {"newton_1", y}};
+            std::map<std::string, Points> candidates{{"coasting", x_in}};
+            step_ms["coasting"].push_back(0.0);
+            const auto timed = [&](const std::string& name, const std::function<void(Points&)>& f) {
+              Points y = x_in;
+              const auto s0 = std::chrono::steady_clock::now();
+              f(y);
+              step_ms[name].push_back(
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0)
+                      .count());
+              candidates[name] = std::move(y);
+            };
+            timed("network", [&](Points& y) {
+              std::vector<Points> out;
+              engine.predict({ref.graph_input()}, &out);
+              y = out.front();
+            });
+            for (auto& [name, solver] : truncated) {
+              timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
+            }
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
               double r = kNaN;
@@ -174,6 +197,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         s.median_r = percentile(ratios[name], 0.5);
         s.p90_r = percentile(ratios[name], 0.9);
         s.rms_mm = sq[name].second > 0 ? 1e3 * std::sqrt(sq[name].first / sq[name].second) : kNaN;
+        s.median_ms = percentile(step_ms[name], 0.5);
         c.one_step.push_back(s);
       }
 
@@ -241,7 +265,8 @@ std::string eval_json(const EvalResult& r) {
       jc["one_step"][s.method] = {{"samples", s.samples},
                                   {"median_r", s.median_r},
                                   {"p90_r", s.p90_r},
-                                  {"rms_mm", s.rms_mm}};
+                                  {"rms_mm", s.rms_mm},
+                                  {"median_ms", s.median_ms}};
     }
     for (const RolloutStats& s : c.rollouts) {
       nlohmann::json rms;
@@ -268,11 +293,12 @@ std::string eval_table(const EvalResult& r) {
   for (const EvalCase& c : r.cases) {
     out += fmt::format("\n{} ({}) on {}\n", c.garment,
                        c.garment_held_out ? "held-out garment" : "training garment", c.motion);
-    out += fmt::format("  one step vs Newton optimum   {:>10} {:>10} {:>10} {:>8}\n", "median r",
-                       "p90 r", "RMS mm", "samples");
+    out += fmt::format("  one step vs Newton optimum   {:>10} {:>10} {:>10} {:>8} {:>10}\n",
+                       "median r", "p90 r", "RMS mm", "samples", "ms/step");
     for (const OneStepStats& s : c.one_step) {
-      out += fmt::format("    {:<26} {:>10} {:>10} {:>10} {:>8}\n", s.method, num(s.median_r, 4),
-                         num(s.p90_r, 4), num(s.rms_mm, 3), s.samples);
+      out += fmt::format("    {:<26} {:>10} {:>10} {:>10} {:>8} {:>10}\n", s.method,
+                         num(s.median_r, 4), num(s.p90_r, 4), num(s.rms_mm, 3), s.samples,
+                         num(s.median_ms, 2));
     }
     std::string head = fmt::format("  rollout ({} frames)         {:>8} {:>9} {:>10}",
                                    c.rollouts.empty() ? 0 : c.rollouts.front().frames, "NaN fr",
@@ -287,6 +313,19 @@ std::string eval_table(const EvalResult& r) {
                                      num(100 * s.inside_share, 3), num(s.max_edge_strain, 4));
       for (double v : s.rms_to_newton_mm) line += fmt::format(" {:>9}", num(v, 2));
       out += line + fmt::format(" {:>9}\n", num(s.seconds_per_frame, 4));
+    }
+  }
+  return out;
+}
+
+std::string eval_one_step_csv(const EvalResult& r) {
+  std::string out =
+      "garment,garment_held_out,motion,method,samples,median_r,p90_r,rms_mm,median_ms\n";
+  for (const EvalCase& c : r.cases) {
+    for (const OneStepStats& s : c.one_step) {
+      out += fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g}\n", c.garment,
+                         c.garment_held_out ? 1 : 0, c.motion, s.method, s.samples, s.median_r,
+                         s.p90_r, s.rms_mm, s.median_ms);
     }
   }
   return out;

@@ -25,6 +25,9 @@ struct OneStepStats {
   int samples = 0;
   double median_r = 0, p90_r = 0;
   double rms_mm = 0;  ///< RMS over samples and free vertices of |x - x*|, mm
+  /// Median wall time of the method's step on these states, ms (the network: InferenceEngine,
+  /// graph building included; Newton: the solve; coasting: 0).
+  double median_ms = 0;
 };
 
 /// Rollout statistics of one method.
@@ -64,5 +67,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
 std::string eval_json(const EvalResult& result);
 /// The result as a plain-text table.
 std::string eval_table(const EvalResult& result);
+/// The one-step results as CSV (one row per garment, motion and method: median and p90 r, RMS
+/// mm, median ms per step): the run-time / error trade-off, for plotting.
+std::string eval_one_step_csv(const EvalResult& result);
 
 }  // namespace hood_cloth
