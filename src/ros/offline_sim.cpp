@@ -35,6 +35,7 @@ void print_progress(int done, int total, double elapsed) {
 // Running statistics of one garment over the run.
 struct GarmentStats {
   long steps = 0, nan_steps = 0, unconverged = 0;
+  long fallback_steps = 0, asleep_steps = 0;  // network steps Newton replaced; rest switch
   double iterations = 0, max_iterations = 0, seconds = 0;
   double max_penetration = 0, max_strain = 0, worst_relative_residual = 0;
   double energy = 0, gradient_norm = 0;  // sums over the steps (J, J/m)
@@ -43,6 +44,8 @@ struct GarmentStats {
     gradient_norm += r.newton.gradient_norm;
     ++steps;
     nan_steps += r.finite ? 0 : 1;
+    fallback_steps += r.fallback ? 1 : 0;
+    asleep_steps += r.asleep ? 1 : 0;
     unconverged += r.newton.converged ? 0 : 1;
     iterations += r.newton.iterations;
     max_iterations = std::max(max_iterations, double(r.newton.iterations));
@@ -198,11 +201,13 @@ int run_offline_simulation(const OfflineSimOptions& options) {
            {"mean_energy_j", s.steps ? s.energy / s.steps : 0.0},
            {"max_penetration_m", s.max_penetration},
            {"max_edge_strain", s.max_strain},
-           {"nan_steps", s.nan_steps}};
+           {"nan_steps", s.nan_steps},
+           {"asleep_steps", s.asleep_steps}};
     if (network) {
       // The batch's prediction time (shared by the garments), and how far the predictions are
       // from the implicit step's optimum (the potential's gradient over the free DOFs).
       out["mean_gradient_norm"] = s.steps ? s.gradient_norm / s.steps : 0.0;
+      out["fallback_steps"] = s.fallback_steps;  // replaced by Newton (scene key fallback)
     } else {
       out["mean_newton_iterations"] = mean_iters;
       out["max_newton_iterations"] = s.max_iterations;
@@ -215,6 +220,13 @@ int run_offline_simulation(const OfflineSimOptions& options) {
                1e3 * s.max_penetration, 100 * s.max_strain, s.nan_steps,
                s.steps ? s.energy / s.steps : 0.0);
     failures += s.nan_steps > 0;
+    if (network && s.fallback_steps > 0) {
+      fmt::print("{:<12} {} of {} network steps rejected and replaced by Newton's (fallback)\n", "",
+                 s.fallback_steps, s.steps);
+    }
+    if (s.asleep_steps > 0) {
+      fmt::print("{:<12} {} of {} steps asleep (rest switch)\n", "", s.asleep_steps, s.steps);
+    }
   }
   if (!options.summary.empty()) {
     const std::string tmp = options.summary + ".partial";
