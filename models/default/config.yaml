@@ -32,10 +32,11 @@ data:
   dt: 0.033333333333333298
   settle_dt: 0.33333333333333298
   settle_probability: 0.5
+  moving_starts: true
   skinning_neighbors: 8
   skinning_smoothing: 150
 training:
-  iterations: 5000
+  iterations: 6000
   batch_size: 2
   seed: 1
   warmup_iterations: 100
