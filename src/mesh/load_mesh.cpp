@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -150,35 +151,37 @@ int weld_vertices(TriMesh& mesh, double tolerance) {
   return n - num_kept;
 }
 
-TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+namespace {
+
+void check_options(const std::string& name, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0.0) {
-    fail(path, fmt::format("scale must be finite and > 0, got {}", options.scale));
+    fail(name, fmt::format("scale must be finite and > 0, got {}", options.scale));
   }
   if (!std::isfinite(options.weld_tolerance) || options.weld_tolerance < 0.0) {
-    fail(path,
+    fail(name,
          fmt::format("weld_tolerance must be finite and >= 0 m, got {}", options.weld_tolerance));
   }
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) fail(path, "file does not exist");
-  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+}
 
-  Assimp::Importer importer;
+void configure(Assimp::Importer& importer) {
   // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  // JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the
-  // weld below merges by position.
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
-  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+}
 
+// JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the weld
+// in mesh_from_scene merges by position.
+constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
+
+/// The triangles of a parsed scene, welded and (with options.validate) validated as `name`.
+TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
+                        const MeshLoadOptions& options) {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
-  if (scene->mRootNode != nullptr) {
-    collect(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), vertices, triangles);
+  if (scene.mRootNode != nullptr) {
+    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), vertices, triangles);
   }
   if (triangles.empty()) {
-    fail(path, "no triangles in the file (points and lines are ignored)");
+    fail(name, "no triangles in the file (points and lines are ignored)");
   }
 
   TriMesh mesh;
@@ -201,10 +204,43 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
       if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) mesh.faces.row(kept++) = t;
     }
     mesh.faces.conservativeResize(kept, 3);
-    if (kept == 0) fail(path, "no triangles left: welding collapsed them all");
+    if (kept == 0) fail(name, "no triangles left: welding collapsed them all");
   }
-  validate_mesh(mesh, path, options.validation);
+  validate_mesh(mesh, name, options.validation);
   return mesh;
+}
+
+}  // namespace
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+  check_options(path, options);
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) fail(path, "file does not exist");
+  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+
+  Assimp::Importer importer;
+  configure(importer);
+  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  return mesh_from_scene(*scene, path, options);
+}
+
+TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options) {
+  check_options(name, options);
+  if (size == 0) fail(name, "no bytes");
+  // assimp takes the format hint as a bare extension of limited length.
+  if (format.size() > 16 ||
+      !std::all_of(format.begin(), format.end(), [](char c) { return std::isalnum(c & 0xff); })) {
+    fail(name,
+         fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
+  }
+  Assimp::Importer importer;
+  configure(importer);
+  const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, format.c_str());
+  if (scene == nullptr) fail(name, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  return mesh_from_scene(*scene, name, options);
 }
 
 }  // namespace hood_cloth

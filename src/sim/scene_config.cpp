@@ -149,10 +149,12 @@ std::string find_package_root(const std::string& path) {
   return "";
 }
 
-SceneConfig SceneConfig::load(const std::string& path) {
+namespace {
+
+// The scene of a parsed YAML document, as if read from `path`.
+SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   SceneConfig cfg;
   cfg.path = path;
-  const YAML::Node root = load_yaml(path);
   const Where top{path, ""};
   check_keys(root, top,
              {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver"});
@@ -256,6 +258,22 @@ SceneConfig SceneConfig::load(const std::string& path) {
   }
   cfg.validate();
   return cfg;
+}
+
+}  // namespace
+
+SceneConfig SceneConfig::load(const std::string& path) {
+  return scene_from_yaml(load_yaml(path), path);
+}
+
+SceneConfig SceneConfig::parse(const std::string& text, const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: not valid YAML: {}", path, e.what()));
+  }
+  return scene_from_yaml(root, path);
 }
 
 void SceneConfig::validate() const {

@@ -9,6 +9,7 @@
 //  - OBJ, PLY, STL: carry no unit; options.scale is the conversion to metres.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,15 @@ struct MeshLoadOptions {
 /// Throws MeshError naming `path` when the file is missing, cannot be parsed, holds no
 /// triangles, fails validation, or when the options are invalid.
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
+
+/// As load_mesh(), from the `size` bytes of a mesh file held in memory at `data` (a file received
+/// over the network, a fuzzer's input). `format` is the extension that picks assimp's reader
+/// ("obj", "ply", "stl", "dae", "glb", ...; letters and digits, no dot); "" lets assimp guess
+/// from the content. References to other files (an OBJ's material library, a glTF's external
+/// buffers) do not resolve. `name` stands for the file in error messages. Throws MeshError naming
+/// `name` for no bytes, an invalid `format`, and as load_mesh() does.
+TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options = {});
 
 /// Writes a mesh as OBJ (".obj"), binary STL (".stl") or ASCII PLY (".ply"), picked by the
 /// extension (case-insensitive). OBJ and PLY keep full double precision; STL stores 32-bit

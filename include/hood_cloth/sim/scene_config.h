@@ -78,6 +78,9 @@ struct SceneConfig {
   /// package://hood_cloth/... against the package root. Garments may be given inline or as
   /// `file: other.yaml` holding the same keys. Throws SceneError naming the file and key.
   static SceneConfig load(const std::string& path);
+  /// As load(), from the YAML `text` of a scene file at `path` (relative paths resolve against
+  /// its folder, the package root is found from it; the file itself need not exist).
+  static SceneConfig parse(const std::string& text, const std::string& path);
   /// Throws SceneError naming the file and the bad value; for the network solver also when
   /// solver.weights is not given or names no existing file (the model itself is read and
   /// checked by SceneModel::build).

@@ -1,0 +1,15 @@
+# The default scene: the skirt on the mannequin walking in place, Newton reference solver.
+name: default
+dt: 0.0333333333333333
+body:
+  type: urdf
+  urdf: package://hood_cloth/data/mannequin/mannequin.urdf
+  motion: package://hood_cloth/data/motions/train/walk_in_place.bag
+  root_frame: pelvis
+  world_frame: world
+  rest_root: {xyz: [0, 0, 0.95], rpy: [0, 0, 0]}
+garments:
+  - file: package://hood_cloth/data/garments/skirt.yaml
+solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
+# The trained network instead (or hood_sim --solver network --weights MODEL):
+# solver: {type: network, weights: package://hood_cloth/models/default/model.safetensors, threads: 1}

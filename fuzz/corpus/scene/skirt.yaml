@@ -1,0 +1,13 @@
+# The skirt on the mannequin walking in place, simulated with the Newton reference solver.
+name: skirt
+dt: 0.0333333333333333
+body:
+  type: urdf
+  urdf: package://hood_cloth/data/mannequin/mannequin.urdf
+  motion: package://hood_cloth/data/motions/train/walk_in_place.bag
+  root_frame: pelvis
+  world_frame: world
+  rest_root: {xyz: [0, 0, 0.95], rpy: [0, 0, 0]}
+garments:
+  - file: package://hood_cloth/data/garments/skirt.yaml
+solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
