@@ -29,6 +29,8 @@ struct Where {
 void check_keys(const YAML::Node& node, const Where& where, const std::set<std::string>& allowed) {
   if (!node.IsMap()) where.fail("expected a mapping");
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar())
+      where.fail(fmt::format("a key is not a string: '{}'", YAML::Dump(kv.first)));
     const auto key = kv.first.as<std::string>();
     if (!allowed.count(key)) {
       std::string list;
@@ -260,10 +262,19 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   return cfg;
 }
 
+// scene_from_yaml with any yaml-cpp error it did not anticipate as a SceneError naming the file.
+SceneConfig checked_scene_from_yaml(const YAML::Node& root, const std::string& path) {
+  try {
+    return scene_from_yaml(root, path);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: {}", path, e.what()));
+  }
+}
+
 }  // namespace
 
 SceneConfig SceneConfig::load(const std::string& path) {
-  return scene_from_yaml(load_yaml(path), path);
+  return checked_scene_from_yaml(load_yaml(path), path);
 }
 
 SceneConfig SceneConfig::parse(const std::string& text, const std::string& path) {
@@ -273,7 +284,7 @@ SceneConfig SceneConfig::parse(const std::string& text, const std::string& path)
   } catch (const YAML::Exception& e) {
     throw SceneError(fmt::format("{}: not valid YAML: {}", path, e.what()));
   }
-  return scene_from_yaml(root, path);
+  return checked_scene_from_yaml(root, path);
 }
 
 void SceneConfig::validate() const {

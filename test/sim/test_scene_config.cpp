@@ -88,6 +88,42 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
   EXPECT_NE(expect_scene_error(dir.file("nope.yaml")).find("file not found"), std::string::npos);
 }
 
+// Found by fuzz_scene: a mapping key that is not a scalar ({[0, 0, 1]: x}) escaped as
+// yaml-cpp's TypedBadConversion instead of a SceneError.
+TEST(SceneConfig, NonScalarKeysAreSceneErrors) {
+  TempDir dir;
+  dir.write("square.obj", kSquareObj);
+  const std::string garment = "garments:\n  - {name: g, mesh: square.obj}\n";
+  const std::string path =
+      dir.write("s.yaml", "frames:\n  - {name: f, rest_pose: {[0, 0, 1]: 1}}\n" + garment);
+  const std::string what = expect_scene_error(path);
+  EXPECT_NE(what.find("frames.0.rest_pose: a key is not a string"), std::string::npos) << what;
+  try {
+    SceneConfig::parse("{[1, 2]: 3}\n", dir.file("t.yaml"));
+    ADD_FAILURE() << "no SceneError";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("(top level): a key is not a string"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(SceneConfig, ParseReadsTextAsTheFileAtPath) {
+  TempDir dir;
+  dir.write("garments/square.obj", kSquareObj);
+  const std::string text = "name: t\ngarments:\n  - {name: g, mesh: square.obj}\n";
+  const SceneConfig cfg = SceneConfig::parse(text, dir.file("garments/not_written.yaml"));
+  EXPECT_EQ(cfg.name, "t");
+  ASSERT_EQ(cfg.garments.size(), 1u);
+  EXPECT_EQ(cfg.garments[0].mesh, dir.file("garments/square.obj"));
+  try {
+    SceneConfig::parse("a: [1, 2\n", dir.file("bad.yaml"));
+    ADD_FAILURE() << "no SceneError";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml: not valid YAML"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(SceneConfig, FindsThePackageRoot) {
   TempDir dir;
   dir.write("pkg/package.xml", "<package/>");
