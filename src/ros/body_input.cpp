@@ -49,8 +49,10 @@ InputCheck JointStateMerger::merge(const sensor_msgs::JointState& msg) {
     }
     const auto ju = static_cast<size_t>(j);
     if (continuous_[ju] && given_[ju]) {
-      // Same angle, the representative nearest the previous value.
-      v -= 2 * M_PI * std::round((v - q_[j]) / (2 * M_PI));
+      // Same angle, the representative nearest the previous value. Where the two are so far
+      // apart that v - q overflows (1e308 after -1e308), the value is taken as given.
+      const double unwrapped = v - 2 * M_PI * std::round((v - q_[j]) / (2 * M_PI));
+      if (std::isfinite(unwrapped)) v = unwrapped;
     }
     q_[j] = v;
     given_[ju] = 1;
@@ -88,6 +90,12 @@ InputCheck read_body_mesh(const BodyMesh& msg, int expected_vertices, Points& x,
   }
   if (expected_vertices > 0 && n != expected_vertices) {
     check.problem = fmt::format("{} vertices, the body has {}", n, expected_vertices);
+    return check;
+  }
+  if (faces.rows() > 0 && faces.maxCoeff() >= n) {
+    // Without an expected count, a message reusing the topology may carry too few vertices.
+    check.problem =
+        fmt::format("{} vertices, but the body's triangles use vertex {}", n, faces.maxCoeff());
     return check;
   }
   if (!msg.triangles.empty() && faces.rows() > 0) {

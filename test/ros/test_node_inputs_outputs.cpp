@@ -80,6 +80,19 @@ TEST(JointStateMerger, UnwrapsContinuousJoints) {
   EXPECT_DOUBLE_EQ(merger.positions()[spin], -3.1);
 }
 
+// Found by fuzz_body_input: two finite values far apart (-1e308, then 1e308) unwrapped to -inf,
+// and the body could no longer be posed.
+TEST(JointStateMerger, UnwrappingFarApartValuesStaysFinite) {
+  const BodyModel body = BodyModel::from_urdf_string(kUrdf, "", "two");
+  JointStateMerger merger(body);
+  const int spin = body.joint_index("spin");
+  merger.merge(joint_state({"spin"}, {-1e308}));
+  const auto check = merger.merge(joint_state({"spin"}, {1e308}));
+  EXPECT_TRUE(check.usable);
+  EXPECT_DOUBLE_EQ(merger.positions()[spin], 1e308);
+  EXPECT_TRUE(merger.positions().allFinite());
+}
+
 BodyMesh body_mesh(int n, std::vector<uint32_t> triangles) {
   BodyMesh m;
   for (int i = 0; i < n; ++i) {
@@ -128,6 +141,22 @@ TEST(ReadBodyMesh, BadMessagesAreRejectedAndNamed) {
   check = read_body_mesh(nan, 4, x, faces);
   EXPECT_NE(check.problem.find("vertex 2 is not finite"), std::string::npos);
   EXPECT_EQ(x, before);
+}
+
+// Found by fuzz_body_input: without an expected vertex count, a message reusing the topology
+// with fewer vertices than it references was accepted (indices past the end of the positions).
+TEST(ReadBodyMesh, TooFewVerticesForTheTopologyIsUnusable) {
+  Points x;
+  Triangles faces;
+  ASSERT_TRUE(read_body_mesh(body_mesh(4, {0, 1, 2, 0, 2, 3}), 0, x, faces).usable);
+  const Points before = x;
+  const auto check = read_body_mesh(body_mesh(3, {}), 0, x, faces);
+  EXPECT_FALSE(check.usable);
+  EXPECT_NE(check.problem.find("3 vertices, but the body's triangles use vertex 3"),
+            std::string::npos)
+      << check.problem;
+  EXPECT_EQ(x, before);
+  EXPECT_EQ(faces.rows(), 2);
 }
 
 TriMesh square() {

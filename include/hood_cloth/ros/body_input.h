@@ -50,7 +50,8 @@ class JointStateMerger {
 /// with triangles must repeat it when there is one (a fixed-topology stream). Unusable, with
 /// `x` and `faces` unchanged, when: the triangle array's length is not a multiple of 3, an
 /// index is out of range (named), there is no topology yet, the vertex count differs from
-/// `expected_vertices` (when > 0), the topology changes, or a vertex is not finite (named).
+/// `expected_vertices` (when > 0) or is too small for the topology so far, the topology changes,
+/// or a vertex is not finite (named).
 InputCheck read_body_mesh(const BodyMesh& msg, int expected_vertices, Points& x, Triangles& faces);
 
 }  // namespace hood_cloth
