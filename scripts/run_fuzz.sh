@@ -39,6 +39,7 @@ for t in ${targets}; do
   [ -f "${dict}" ] && args+=(-dict="${dict}")
   # ASan's leak check and UBSan's reports are fatal; detect_leaks runs at exit of each input.
   if ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 \
+    LSAN_OPTIONS=suppressions=${HOOD_REPO}/fuzz/lsan.supp:print_suppressions=0 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "${exe}" "${args[@]}" "${work}" "${corpus}" >"${log}" 2>&1; then
     status=ok

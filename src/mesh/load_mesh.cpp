@@ -10,11 +10,17 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <set>
+#include <sstream>
+#include <string>
 #include <system_error>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include "hood_cloth/mesh/mesh.h"
 
@@ -153,6 +159,85 @@ int weld_vertices(TriMesh& mesh, double tolerance) {
 
 namespace {
 
+// assimp 5.2's PLY reader loops forever on some malformed headers (an "element" line without a
+// name) and reserves memory for the element counts the header claims. The header is checked
+// here first: the line structure of the PLY specification, and counts that the bytes after the
+// header can hold (every property takes at least one byte). `size` is the size of the whole
+// file, of which `data` holds the first `available` bytes.
+void check_ply_header(const char* data, size_t available, std::uint64_t size,
+                      const std::string& name) {
+  if (available < 3 || std::memcmp(data, "ply", 3) != 0) return;
+  static const std::set<std::string> kTypes = {
+      "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
+      "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+  struct Element {
+    std::string name;
+    std::uint64_t count = 0;
+    std::uint64_t properties = 0;
+  };
+  std::vector<Element> elements;
+  size_t pos = 0;
+  int line_number = 0;
+  bool format = false;
+  const auto bad = [&](const std::string& why) {
+    fail(name, fmt::format("malformed PLY header, line {}: {}", line_number, why));
+  };
+  while (true) {
+    if (pos >= available) {
+      line_number = 0;
+      bad(fmt::format("no end_header in the first {} bytes", available));
+    }
+    const char* end = static_cast<const char*>(std::memchr(data + pos, '\n', available - pos));
+    const size_t stop = end != nullptr ? static_cast<size_t>(end - data) : available;
+    std::istringstream line(std::string(data + pos, stop - pos));
+    pos = stop + 1;
+    ++line_number;
+    std::vector<std::string> words;
+    for (std::string w; line >> w;) words.push_back(w);
+    if (line_number == 1) {
+      if (words.size() != 1 || words[0] != "ply") bad("the first line must be 'ply'");
+      continue;
+    }
+    if (words.empty()) continue;
+    const std::string& key = words[0];
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "end_header") break;
+    if (key == "format") {
+      if (words.size() != 3 || (words[1] != "ascii" && words[1] != "binary_little_endian" &&
+                                words[1] != "binary_big_endian")) {
+        bad("expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+      }
+      format = true;
+    } else if (key == "element") {
+      if (words.size() != 3 || words[2].empty() || words[2].size() > 18 ||
+          !std::all_of(words[2].begin(), words[2].end(),
+                       [](char c) { return c >= '0' && c <= '9'; })) {
+        bad("expected 'element NAME COUNT'");
+      }
+      elements.push_back({words[1], std::stoull(words[2]), 0});
+    } else if (key == "property") {
+      if (elements.empty()) bad("a property before any element");
+      const bool list = words.size() == 5 && words[1] == "list" && kTypes.count(words[2]) &&
+                        kTypes.count(words[3]);
+      if (!list && (words.size() != 3 || !kTypes.count(words[1]))) {
+        bad("expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
+      }
+      ++elements.back().properties;
+    } else {
+      bad(fmt::format("unknown keyword '{}'", key));
+    }
+  }
+  if (!format) fail(name, "malformed PLY header: no format line");
+  const std::uint64_t body = size > pos ? size - pos : 0;
+  for (const Element& e : elements) {
+    if (e.properties > 0 && e.count > body / e.properties) {
+      fail(name, fmt::format("the PLY header declares {} '{}' elements of {} properties, more "
+                             "than the {} bytes after it can hold",
+                             e.count, e.name, e.properties, body));
+    }
+  }
+}
+
 void check_options(const std::string& name, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0.0) {
     fail(name, fmt::format("scale must be finite and > 0, got {}", options.scale));
@@ -167,6 +252,9 @@ void configure(Assimp::Importer& importer) {
   // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
 }
+
+// The longest PLY header checked in a file (bytes).
+constexpr size_t kMaxPlyHeader = 1 << 20;
 
 // JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the weld
 // in mesh_from_scene merges by position.
@@ -218,7 +306,17 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
-
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(3, '\0');
+    in.read(head.data(), 3);
+    if (in.gcount() == 3 && head == "ply") {  // the PLY header, checked before assimp reads it
+      head.resize(kMaxPlyHeader);
+      in.read(head.data() + 3, static_cast<std::streamsize>(head.size() - 3));
+      const auto file_size = std::filesystem::file_size(path, ec);
+      check_ply_header(head.data(), static_cast<size_t>(3 + in.gcount()), ec ? 0 : file_size, path);
+    }
+  }
   Assimp::Importer importer;
   configure(importer);
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
@@ -236,6 +334,7 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
     fail(name,
          fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
   }
+  check_ply_header(static_cast<const char*>(data), size, size, name);
   Assimp::Importer importer;
   configure(importer);
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, format.c_str());

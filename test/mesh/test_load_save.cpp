@@ -386,6 +386,55 @@ TEST(LoadMesh, FailsOnUnparseableFile) {
   }
 }
 
+// Found by fuzz_mesh: assimp's PLY reader never returned on an "element" line without a name
+// (and reserves what a header's counts claim); the header is checked before assimp sees it.
+TEST(LoadMesh, MalformedPlyHeaderIsAnErrorNotAHang) {
+  TempDir dir;
+  const std::string path = dir.write("hang.ply", "ply\nformat ascii 1.0\nelement\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"malformed PLY header, line 3"});
+  const std::string bytes = "ply\nformat ascii 1.0\nelement\nend_header\n";
+  expect_mesh_error([&] { load_mesh_from_memory(bytes.data(), bytes.size(), "ply", "msg"); }, "msg",
+                    {"malformed PLY header", "element NAME COUNT"});
+  const std::string unterminated = "ply\nformat ascii 1.0\nelement vertex 1\n";
+  expect_mesh_error(
+      [&] { load_mesh_from_memory(unterminated.data(), unterminated.size(), "", "msg"); }, "msg",
+      {"no end_header"});
+}
+
+TEST(LoadMesh, PlyCountsBeyondTheFileAreAnError) {
+  TempDir dir;
+  const std::string path =
+      dir.write("lying.ply",
+                "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+                "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n0123456789");
+  expect_mesh_error([&] { load_mesh(path); }, path,
+                    {"declares 4000000000 'vertex' elements", "10 bytes after it"});
+}
+
+TEST(LoadMeshFromMemory, ReadsWhatLoadMeshReads) {
+  TempDir dir;
+  const TriMesh m = wavy();
+  for (const char* ext : {"obj", "ply", "stl"}) {
+    const std::string path = dir.file(std::string("wavy.") + ext);
+    save_mesh(m, path);
+    const std::string bytes = read_all(path);
+    const TriMesh from_file = load_mesh(path);
+    for (const std::string& hint : {std::string(ext), std::string()}) {
+      const TriMesh from_memory = load_mesh_from_memory(bytes.data(), bytes.size(), hint, "mem");
+      EXPECT_EQ(from_memory.vertices, from_file.vertices) << ext << " hint '" << hint << "'";
+      EXPECT_EQ(from_memory.faces, from_file.faces) << ext << " hint '" << hint << "'";
+    }
+  }
+  const std::string obj = read_all(dir.file("wavy.obj"));
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), 0, "obj", "empty"); }, "empty",
+                    {"no bytes"});
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), obj.size(), ".obj", "dot"); }, "dot",
+                    {"invalid format hint"});
+  expect_mesh_error([&] { load_mesh_from_memory("garbage", 7, "stl", "junk"); }, "junk",
+                    {"cannot parse"});
+}
+
 TEST(LoadMesh, FailsWithoutTriangles) {
   TempDir dir;
   const std::string path = dir.write("wire.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\np 1\n");
