@@ -57,6 +57,14 @@ std::int64_t checked_numel(const std::vector<std::int64_t>& shape) {
   return n;
 }
 
+// Bytes of `numel` elements of `dtype`, or -1 for a negative count or past 2^62 bytes (numel
+// alone may reach 2^62: times 8 bytes that wraps around 2^64, to 0 for 2^61 elements).
+std::int64_t checked_bytes(std::int64_t numel, DType dtype) {
+  const std::int64_t size = dtype_size(dtype);
+  if (numel < 0 || numel > (std::int64_t{1} << 62) / size) return -1;
+  return numel * size;
+}
+
 std::uint64_t read_u64_le(const unsigned char* p) {
   std::uint64_t v = 0;
   for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
@@ -118,8 +126,10 @@ std::vector<Entry> parse_header(const std::string& header, std::uint64_t data_si
       }
       e.shape.push_back(d.get<std::int64_t>());
     }
-    const std::int64_t numel = checked_numel(e.shape);
-    if (numel < 0) throw bad(fmt::format("shape {} overflows", shape.dump()));
+    const std::int64_t needed = checked_bytes(checked_numel(e.shape), e.dtype);
+    if (needed < 0) {
+      throw bad(fmt::format("shape {} of {} overflows", shape.dump(), dtype_name(e.dtype)));
+    }
     const json& offsets = value["data_offsets"];
     if (!offsets.is_array() || offsets.size() != 2 || !offsets[0].is_number_unsigned() ||
         !offsets[1].is_number_unsigned()) {
@@ -131,8 +141,7 @@ std::vector<Entry> parse_header(const std::string& header, std::uint64_t data_si
       throw bad(fmt::format("data_offsets [{}, {}] lie outside the {} data bytes", e.begin, e.end,
                             data_size));
     }
-    const std::uint64_t expected =
-        static_cast<std::uint64_t>(numel) * static_cast<std::uint64_t>(dtype_size(e.dtype));
+    const auto expected = static_cast<std::uint64_t>(needed);
     if (e.end - e.begin != expected) {
       throw bad(fmt::format("data_offsets span {} bytes but shape {} of {} needs {}",
                             e.end - e.begin, shape.dump(), dtype_name(e.dtype), expected));
@@ -257,15 +266,15 @@ std::string serialize_safetensors(const TensorFile& file) {
     if (name.empty() || name == kMetadataKey) {
       throw SafetensorsError(fmt::format("serialize_safetensors: invalid tensor name '{}'", name));
     }
-    const std::int64_t numel = t.numel();
-    if (numel < 0) {
+    const std::int64_t needed = checked_bytes(t.numel(), t.dtype);
+    if (needed < 0) {
       throw SafetensorsError(
           fmt::format("serialize_safetensors: tensor '{}' has an invalid shape", name));
     }
-    if (t.bytes.size() != static_cast<std::uint64_t>(numel) * dtype_size(t.dtype)) {
+    if (t.bytes.size() != static_cast<std::uint64_t>(needed)) {
       throw SafetensorsError(fmt::format(
           "serialize_safetensors: tensor '{}' holds {} bytes, its shape and dtype need {}", name,
-          t.bytes.size(), static_cast<std::uint64_t>(numel) * dtype_size(t.dtype)));
+          t.bytes.size(), needed));
     }
     header[name] = entry_json(t, offset);
     offset += t.bytes.size();

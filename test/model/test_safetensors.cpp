@@ -145,6 +145,11 @@ TEST(Safetensors, WrongDtypeAndShapeAreRejected) {
                            R"("data_offsets":[0,8]}})",
                            8),
                "overflows");
+  // 2^61 doubles are 2^64 bytes, which wrapped around to 0 and matched empty offsets.
+  expect_error(with_header(R"({"a":{"dtype":"F64","shape":[2305843009213693952],)"
+                           R"("data_offsets":[0,0]}})",
+                           0),
+               "overflows");
   // A shape that needs more bytes than its offsets span.
   expect_error(with_header(R"({"a":{"dtype":"F64","shape":[2],"data_offsets":[0,8]}})", 8),
                "needs 16");
@@ -159,6 +164,12 @@ TEST(Safetensors, SerializeRejectsInconsistentTensors) {
   f.tensors["a"] = t;
   EXPECT_THROW(serialize_safetensors(f), SafetensorsError);
   EXPECT_THROW(Tensor::from_f32({2, 2}, {1, 2, 3}), SafetensorsError);
+  TensorFile wrapping;  // 2^61 doubles: the byte count wrapped around to 0
+  Tensor huge;
+  huge.dtype = DType::kF64;
+  huge.shape = {std::int64_t{1} << 61};
+  wrapping.tensors["a"] = huge;
+  EXPECT_THROW(serialize_safetensors(wrapping), SafetensorsError);
 }
 
 }  // namespace
