@@ -116,6 +116,43 @@ void append_mesh(TriMesh& acc, const TriMesh& part) {
   acc.faces.bottomRows(part.faces.rows()) = part.faces.array() + static_cast<int>(v0);
 }
 
+// urdfdom links a child to its parent before it checks the tree, so a joint loop (a link that
+// is its own ancestor) leaves a cycle of shared pointers that is never freed, and a link with
+// two parent joints is reported only vaguely. Checked here on the XML first.
+void check_joint_tree(const TiXmlDocument& doc, const std::string& name) {
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) return;                                          // urdfdom reports it
+  std::map<std::string, std::pair<std::string, std::string>> parent_of;  // child -> (parent, joint)
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j != nullptr;
+       j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* parent = j->FirstChildElement("parent");
+    const TiXmlElement* child = j->FirstChildElement("child");
+    const char* parent_link = parent != nullptr ? parent->Attribute("link") : nullptr;
+    const char* child_link = child != nullptr ? child->Attribute("link") : nullptr;
+    if (parent_link == nullptr || child_link == nullptr) continue;  // urdfdom reports it
+    const char* joint = j->Attribute("name");
+    const std::string joint_name = joint != nullptr ? joint : "";
+    const auto [it, fresh] = parent_of.try_emplace(child_link, parent_link, joint_name);
+    if (!fresh) {
+      throw UrdfError(fmt::format("{}: link '{}' is the child of two joints ('{}' and '{}')", name,
+                                  child_link, it->second.second, joint_name));
+    }
+  }
+  // With one parent per link, a loop shows up as a walk up the parents that comes back.
+  for (const auto& [start, unused] : parent_of) {
+    std::string link = start;
+    for (size_t steps = 0; steps <= parent_of.size(); ++steps) {
+      const auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second.first;
+      if (link == start) {
+        throw UrdfError(fmt::format("{}: the joints form a loop through link '{}' (joint '{}')",
+                                    name, start, up->second.second));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // Turns a parsed urdfdom model into a BodyModel: link tree in topological order, movable
@@ -321,6 +358,7 @@ BodyModel BodyModel::from_urdf_string(const std::string& xml, const std::string&
       throw UrdfError(fmt::format("{}: malformed XML at line {}, column {}: {}", name,
                                   doc.ErrorRow(), doc.ErrorCol(), doc.ErrorDesc()));
     }
+    check_joint_tree(doc, name);
   }
   urdf::ModelInterfaceSharedPtr model;
   {

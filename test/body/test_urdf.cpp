@@ -281,6 +281,31 @@ TEST(UrdfErrors, FloatingAndPlanarJointsAreRejectedByName) {
   }
 }
 
+// Found by fuzz_urdf: urdfdom rejected a joint loop but leaked the cycle of links it had built.
+TEST(UrdfErrors, JointLoopsAndSecondParentsAreRejectedByName) {
+  expect_urdf_error(
+      [] {
+        parse(robot(R"(<link name="a"/><link name="b"/><link name="c"/>
+          <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
+          <joint name="bc" type="fixed"><parent link="b"/><child link="c"/></joint>
+          <joint name="cb" type="fixed"><parent link="c"/><child link="b"/></joint>)"));
+      },
+      {"test.urdf", "link 'b' is the child of two joints ('ab' and 'cb')"});
+  expect_urdf_error(
+      [] {
+        parse(robot(R"(<link name="a"/><link name="b"/>
+          <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
+          <joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint>)"));
+      },
+      {"test.urdf", "the joints form a loop through link 'a'"});
+  expect_urdf_error(
+      [] {
+        parse(robot(R"(<link name="a"/>
+          <joint name="self" type="fixed"><parent link="a"/><child link="a"/></joint>)"));
+      },
+      {"test.urdf", "loop through link 'a' (joint 'self')"});
+}
+
 TEST(UrdfErrors, ZeroJointAxis) {
   expect_urdf_error(
       [] {
