@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace hood_cloth {
@@ -17,6 +19,22 @@ void require_range(const std::string& where, const char* field, double lo, doubl
   }
 }
 
+// An integer field of `j`: get<int>() converts a float such as 1e20 with undefined behaviour.
+int read_int(const json& j, const char* key) {
+  const json& v = j.at(key);
+  bool ok = v.is_number_integer();
+  if (ok && v.is_number_unsigned()) {
+    ok = v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<int>::max());
+  } else if (ok) {
+    const auto s = v.get<std::int64_t>();
+    ok = s >= std::numeric_limits<int>::min() && s <= std::numeric_limits<int>::max();
+  }
+  if (!ok) {
+    throw ModelError(fmt::format("'{}' is {}, not an integer in the range of int", key, v.dump()));
+  }
+  return v.get<int>();
+}
+
 }  // namespace
 
 std::vector<ScheduleStep> NetworkConfig::steps() const {
@@ -24,14 +42,17 @@ std::vector<ScheduleStep> NetworkConfig::steps() const {
 }
 
 void NetworkConfig::validate(const std::string& where) const {
-  const auto positive = [&](int value, const char* field) {
-    if (value < 1)
-      throw ModelError(fmt::format("{}: {} must be >= 1, got {}", where, field, value));
+  // The upper limits keep a lying model file from asking for absurd shapes (and the sums of
+  // sizes, such as node_input_size(), far from overflowing int).
+  const auto size = [&](int value, const char* field, int max) {
+    if (value < 1 || value > max) {
+      throw ModelError(fmt::format("{}: {} must be in [1, {}], got {}", where, field, max, value));
+    }
   };
-  positive(latent_size, "latent_size");
-  positive(mlp_hidden_layers, "mlp_hidden_layers");
-  positive(node_type_embedding_size, "node_type_embedding_size");
-  positive(level_embedding_size, "level_embedding_size");
+  size(latent_size, "latent_size", kMaxNetworkWidth);
+  size(mlp_hidden_layers, "mlp_hidden_layers", kMaxHiddenLayers);
+  size(node_type_embedding_size, "node_type_embedding_size", kMaxNetworkWidth);
+  size(level_embedding_size, "level_embedding_size", kMaxNetworkWidth);
   if (num_coarse_levels < 0 || num_coarse_levels > 8) {
     throw ModelError(
         fmt::format("{}: num_coarse_levels must be in [0, 8], got {}", where, num_coarse_levels));
@@ -77,12 +98,12 @@ NetworkConfig NetworkConfig::from_json(const std::string& text, const std::strin
   NetworkConfig c;
   try {
     const json j = json::parse(text);
-    c.latent_size = j.at("latent_size").get<int>();
-    c.mlp_hidden_layers = j.at("mlp_hidden_layers").get<int>();
-    c.num_coarse_levels = j.at("num_coarse_levels").get<int>();
+    c.latent_size = read_int(j, "latent_size");
+    c.mlp_hidden_layers = read_int(j, "mlp_hidden_layers");
+    c.num_coarse_levels = read_int(j, "num_coarse_levels");
     c.schedule = j.at("schedule").get<std::string>();
-    c.node_type_embedding_size = j.at("node_type_embedding_size").get<int>();
-    c.level_embedding_size = j.at("level_embedding_size").get<int>();
+    c.node_type_embedding_size = read_int(j, "node_type_embedding_size");
+    c.level_embedding_size = read_int(j, "level_embedding_size");
     c.body_edge_radius = j.at("body_edge_radius").get<double>();
     const json& r = j.at("material_range");
     c.material_range.area_density_min = r.at("area_density_min").get<double>();
@@ -94,6 +115,8 @@ NetworkConfig NetworkConfig::from_json(const std::string& text, const std::strin
     c.material_range.bending_min = r.at("bending_min").get<double>();
     c.material_range.bending_max = r.at("bending_max").get<double>();
   } catch (const json::exception& e) {
+    throw ModelError(fmt::format("{}: network config JSON: {}", where, e.what()));
+  } catch (const ModelError& e) {
     throw ModelError(fmt::format("{}: network config JSON: {}", where, e.what()));
   }
   c.validate(where);

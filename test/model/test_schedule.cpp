@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include "hood_cloth/model/network_config.h"
 #include "hood_cloth/model/schedule.h"
@@ -86,6 +88,26 @@ TEST(NetworkConfig, ValidatesAndRoundTripsThroughJson) {
   bad.material_range.bending_min = bad.material_range.bending_max;
   EXPECT_THROW(bad.validate("t"), ModelError);
   EXPECT_THROW(NetworkConfig::from_json("{\"latent_size\": 3}", "j"), ModelError);
+  // A model file is input: sizes that would overflow int or ask for absurd shapes are errors,
+  // and so is a float where an integer belongs (get<int>() of 1e20 was undefined behaviour).
+  bad = c;
+  bad.node_type_embedding_size = std::numeric_limits<int>::max();  // node_input_size overflowed
+  EXPECT_THROW(bad.validate("t"), ModelError);
+  bad = c;
+  bad.mlp_hidden_layers = 1000000000;  // parameter_shapes looped for ever
+  EXPECT_THROW(bad.validate("t"), ModelError);
+  for (const char* value : {"1e20", "2.5", "4294967296", "-4294967296"}) {
+    std::string text = c.to_json();
+    const std::string key = "\"latent_size\":64";
+    ASSERT_NE(text.find(key), std::string::npos) << text;
+    text.replace(text.find(key), key.size(), std::string("\"latent_size\":") + value);
+    try {
+      NetworkConfig::from_json(text, "j");
+      ADD_FAILURE() << "no ModelError for latent_size " << value;
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find("'latent_size' is"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_THROW(NetworkConfig::from_json("nope", "j"), ModelError);
 }
 

@@ -30,6 +30,11 @@ constexpr int kBodyEdgeFeatures = 9;
 enum NodeType : int { kNodeNormal = 0, kNodeBody = 1, kNodeBodyOmitted = 2, kNodePinned = 3 };
 constexpr int kNumNodeTypes = 4;
 
+/// Largest latent_size and embedding sizes a configuration may have (validate()).
+constexpr int kMaxNetworkWidth = 1 << 16;
+/// Largest mlp_hidden_layers a configuration may have (validate()).
+constexpr int kMaxHiddenLayers = 64;
+
 /// Network hyper-parameters and feature constants.
 struct NetworkConfig {
   /// Width of every latent vector and hidden layer (HOOD: 128).
@@ -60,7 +65,8 @@ struct NetworkConfig {
   }
   /// The parsed schedule. Throws ModelError when it does not parse.
   std::vector<ScheduleStep> steps() const;
-  /// Throws ModelError naming `where` and the field when a value is out of range (sizes < 1,
+  /// Throws ModelError naming `where` and the field when a value is out of range (sizes < 1 or
+  /// above kMaxNetworkWidth / kMaxHiddenLayers,
   /// coarse levels outside [0, 8], radius not finite and > 0, material ranges not ordered and
   /// positive, schedule invalid).
   void validate(const std::string& where) const;
