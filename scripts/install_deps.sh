@@ -7,6 +7,8 @@ export DEBIAN_FRONTEND=noninteractive
 packages=(
   # toolchain
   build-essential cmake pkg-config git clang-format
+  # the libFuzzer harnesses of fuzz/ (scripts/build_fuzz.sh): clang and its libFuzzer runtime
+  clang libclang-rt-dev
   # ROS 1 from Debian's own packages
   catkin ros-message-generation ros-message-runtime
   libroscpp-dev libroslib-dev rosout python3-roslaunch python3-rosmaster python3-rostopic python3-rosnode

@@ -11,7 +11,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "${here}/env.sh"
-build=${HOOD_FUZZ_BUILD:-/tmp/hood_fuzz}
+build=${HOOD_FUZZ_BUILD:-${HOOD_WS}/fuzz}
 export HOOD_FUZZ_BUILD=${build}
 budget=${1:-2000}
 targets=${HOOD_FUZZ_TARGETS:-mesh urdf safetensors scene body_input}
