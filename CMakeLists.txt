@@ -45,6 +45,12 @@ catkin_package(
 
 # Warnings are errors on our own code only; third-party headers come in as SYSTEM includes.
 set(HOOD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+if(HOOD_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC's flow analysis with the sanitizers' instrumentation reports false maybe-uninitialized
+  # values inside libstdc++ (std::regex in body_sequence.cpp): a sanitizer build is not the
+  # place for that warning (the normal build keeps it, as an error).
+  list(APPEND HOOD_WARNINGS -Wno-maybe-uninitialized)
+endif()
 
 # One static library per concern, so each part builds and tests on its own. The sources of a
 # concern are every .cpp under src/<concern>/.
