@@ -4,10 +4,12 @@
 # out-of-memory.
 #   bash scripts/run_fuzz.sh [RUNS | SECONDSs]    (default 2000: executions per harness;
 #                                                  "600s": 600 s per harness)
-# HOOD_FUZZ_TARGETS (default: all) picks harnesses, e.g. "mesh scene". New inputs go to a scratch
-# corpus under $HOOD_FUZZ_BUILD/work/ (kept between runs; the committed fuzz/corpus/ is only
-# read); crash inputs are written to $HOOD_FUZZ_BUILD/artifacts/. Per harness: the libFuzzer log
-# in $HOOD_FUZZ_BUILD/logs/, and one summary line (executions, exec/s).
+# HOOD_FUZZ_TARGETS (default: all) picks harnesses, e.g. "mesh scene". The committed fuzz/corpus/
+# is only read: new inputs go to a scratch corpus, fresh for a number of runs (so that the short
+# run of run_tests.sh takes the same time every time), kept in $HOOD_FUZZ_BUILD/work/ between
+# timed runs (a longer campaign resumes where it stopped). Crash inputs are written to
+# $HOOD_FUZZ_BUILD/artifacts/. Per harness: the libFuzzer log in $HOOD_FUZZ_BUILD/logs/, and one
+# summary line (executions, exec/s).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "${here}/env.sh"
@@ -17,8 +19,12 @@ budget=${1:-2000}
 targets=${HOOD_FUZZ_TARGETS:-mesh urdf safetensors scene body_input}
 if [[ ${budget} =~ ^([0-9]+)s$ ]]; then
   limit=(-max_total_time="${BASH_REMATCH[1]}")
+  scratch=${build}/work
 elif [[ ${budget} =~ ^[0-9]+$ ]]; then
   limit=(-runs="${budget}")
+  mkdir -p "${build}"
+  scratch=$(mktemp -d "${build}/scratch.XXXXXX")
+  trap 'rm -rf "${scratch}"' EXIT
 else
   echo "run_fuzz: the argument must be a number of runs (2000) or of seconds (600s)" >&2
   exit 2
@@ -30,7 +36,7 @@ failed=()
 for t in ${targets}; do
   exe=${build}/fuzz_${t}
   corpus=${HOOD_REPO}/fuzz/corpus/${t}
-  work=${build}/work/${t}
+  work=${scratch}/${t}
   log=${build}/logs/fuzz_${t}.log
   mkdir -p "${work}"
   args=("${limit[@]}" -rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -max_len=8192
