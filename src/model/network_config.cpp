@@ -30,7 +30,9 @@ int read_int(const json& j, const char* key) {
     ok = s >= std::numeric_limits<int>::min() && s <= std::numeric_limits<int>::max();
   }
   if (!ok) {
-    throw ModelError(fmt::format("'{}' is {}, not an integer in the range of int", key, v.dump()));
+    // Not dump(): it recurses, and the value may be deeply nested.
+    throw ModelError(fmt::format("'{}' is {}, not an integer in the range of int", key,
+                                 v.is_primitive() ? v.dump() : std::string("a ") + v.type_name()));
   }
   return v.get<int>();
 }

@@ -71,6 +71,27 @@ std::uint64_t read_u64_le(const unsigned char* p) {
   return v;
 }
 
+// `v` as JSON text for a message, at most a few elements of its top level deep: dump() recurses
+// into nested arrays, and a header of deeply nested brackets overflowed the stack.
+std::string brief(const json& v) {
+  if (v.is_array()) {
+    std::string out = "[";
+    size_t i = 0;
+    for (const json& e : v) {
+      if (i == 8) {
+        out += fmt::format(", ... ({} elements)", v.size());
+        break;
+      }
+      out += (i++ == 0 ? "" : ", ") +
+             (e.is_structured() ? std::string(e.is_array() ? "[...]" : "{...}") : e.dump());
+    }
+    return out + "]";
+  }
+  if (v.is_object()) return "{...}";
+  std::string text = v.dump();
+  return text.size() > 80 ? text.substr(0, 77) + "..." : text;
+}
+
 // Parses and validates the JSON header against a byte buffer of `data_size` bytes. Returns the
 // entries sorted by offset.
 std::vector<Entry> parse_header(const std::string& header, std::uint64_t data_size,
@@ -115,20 +136,20 @@ std::vector<Entry> parse_header(const std::string& header, std::uint64_t data_si
     const json& dtype = value["dtype"];
     if (!dtype.is_string() || !parse_dtype(dtype.get<std::string>(), &e.dtype)) {
       throw bad(
-          fmt::format("unsupported dtype {} (supported: F32, F64, I32, I64, U8)", dtype.dump()));
+          fmt::format("unsupported dtype {} (supported: F32, F64, I32, I64, U8)", brief(dtype)));
     }
     const json& shape = value["shape"];
     if (!shape.is_array()) throw bad("shape is not an array");
     for (const json& d : shape) {
       if (!d.is_number_integer() || d.get<std::int64_t>() < 0) {
         throw bad(
-            fmt::format("shape {} has an extent that is not a non-negative integer", shape.dump()));
+            fmt::format("shape {} has an extent that is not a non-negative integer", brief(shape)));
       }
       e.shape.push_back(d.get<std::int64_t>());
     }
     const std::int64_t needed = checked_bytes(checked_numel(e.shape), e.dtype);
     if (needed < 0) {
-      throw bad(fmt::format("shape {} of {} overflows", shape.dump(), dtype_name(e.dtype)));
+      throw bad(fmt::format("shape {} of {} overflows", brief(shape), dtype_name(e.dtype)));
     }
     const json& offsets = value["data_offsets"];
     if (!offsets.is_array() || offsets.size() != 2 || !offsets[0].is_number_unsigned() ||
@@ -144,7 +165,7 @@ std::vector<Entry> parse_header(const std::string& header, std::uint64_t data_si
     const auto expected = static_cast<std::uint64_t>(needed);
     if (e.end - e.begin != expected) {
       throw bad(fmt::format("data_offsets span {} bytes but shape {} of {} needs {}",
-                            e.end - e.begin, shape.dump(), dtype_name(e.dtype), expected));
+                            e.end - e.begin, brief(shape), dtype_name(e.dtype), expected));
     }
     entries.push_back(std::move(e));
   }

@@ -155,6 +155,18 @@ TEST(Safetensors, WrongDtypeAndShapeAreRejected) {
                "needs 16");
 }
 
+// Found with fuzz_safetensors on a crafted 2 MB file (a deep "shape"): the message dumped it, and
+// nlohmann's dump() recursed once per bracket until the stack overflowed.
+TEST(Safetensors, DeeplyNestedValuesGiveABriefMessage) {
+  const size_t depth = 300000;  // far past what dump() recursed through on an 8 MB stack
+  const std::string deep = std::string(depth, '[') + std::string(depth, ']');
+  expect_error(
+      with_header(R"({"a":{"dtype":"F32","shape":)" + deep + R"(,"data_offsets":[0,0]}})", 0),
+      "shape [[...]] has an extent");
+  expect_error(with_header(R"({"a":{"dtype":)" + deep + R"(,"shape":[],"data_offsets":[0,4]}})", 4),
+               "unsupported dtype [[...]]");
+}
+
 TEST(Safetensors, SerializeRejectsInconsistentTensors) {
   TensorFile f;
   Tensor t;
