@@ -43,8 +43,11 @@ struct CellHash {
 };
 
 /// Appends the triangles of every mesh under `node`, transformed to the scene root frame.
+/// Indices are checked: assimp's readers do not all check them (a PLY face naming vertex 20 of
+/// 4 came through), and aiProcess_ValidateDataStructure may not catch every case.
 void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
-             std::vector<Vec3>& vertices, std::vector<std::array<int, 3>>& triangles) {
+             const std::string& name, std::vector<Vec3>& vertices,
+             std::vector<std::array<int, 3>>& triangles) {
   Eigen::Matrix4d local;
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) local(r, c) = node.mTransformation[r][c];
@@ -55,6 +58,10 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
   const bool mirrored = to_root.topLeftCorner<3, 3>().determinant() < 0.0;
   std::vector<int> index;
   for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    if (node.mMeshes[m] >= scene.mNumMeshes || scene.mMeshes[node.mMeshes[m]] == nullptr) {
+      fail(name, fmt::format("node '{}' references mesh {} of {}", node.mName.C_Str(),
+                             node.mMeshes[m], scene.mNumMeshes));
+    }
     const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
     // Only vertices used by a triangle are kept: points and lines are dropped with their vertices.
     index.assign(mesh.mNumVertices, -1);
@@ -64,6 +71,10 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
       std::array<int, 3> tri;
       for (int k = 0; k < 3; ++k) {
         const unsigned v = face.mIndices[k];
+        if (v >= mesh.mNumVertices) {
+          fail(name, fmt::format("face {} of mesh {} references vertex {}, out of range [0, {})", f,
+                                 node.mMeshes[m], v, mesh.mNumVertices));
+        }
         if (index[v] < 0) {
           index[v] = static_cast<int>(vertices.size());
           const aiVector3D& p = mesh.mVertices[v];
@@ -77,7 +88,7 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
     }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) {
-    collect(scene, *node.mChildren[c], to_root, vertices, triangles);
+    collect(scene, *node.mChildren[c], to_root, name, vertices, triangles);
   }
 }
 
@@ -258,7 +269,10 @@ constexpr size_t kMaxPlyHeader = 1 << 20;
 
 // JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the weld
 // in mesh_from_scene merges by position.
-constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
+// ValidateDataStructure runs first and rejects, among others, face indices out of range, which
+// a reader may let through and JoinIdenticalVertices would follow.
+constexpr unsigned kImportFlags =
+    aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
 
 /// The triangles of a parsed scene, welded and (with options.validate) validated as `name`.
 TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
@@ -266,7 +280,7 @@ TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
   if (scene.mRootNode != nullptr) {
-    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), vertices, triangles);
+    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), name, vertices, triangles);
   }
   if (triangles.empty()) {
     fail(name, "no triangles in the file (points and lines are ignored)");

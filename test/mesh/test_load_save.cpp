@@ -412,6 +412,21 @@ TEST(LoadMesh, PlyCountsBeyondTheFileAreAnError) {
                     {"declares 4000000000 'vertex' elements", "10 bytes after it"});
 }
 
+// Found by fuzz_mesh: assimp's PLY reader passed a face naming vertex 20 of 3 through, and the
+// loader indexed its vertex table with it (heap-buffer-overflow).
+TEST(LoadMesh, FaceIndexOutOfRangeIsAnError) {
+  TempDir dir;
+  const std::string path = dir.write(
+      "bad_index.ply",
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 20 1\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"out of range"});
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), obj.size(), "obj", "obj"); }, "obj",
+                    {});
+}
+
 TEST(LoadMeshFromMemory, ReadsWhatLoadMeshReads) {
   TempDir dir;
   const TriMesh m = wavy();
