@@ -57,8 +57,10 @@ struct MeshLoadOptions {
 /// validate_mesh() does with `path` as the name. Units and frame: see the top of this file;
 /// coordinates are file units times options.scale. assimp stores coordinates as 32-bit floats,
 /// so loaded coordinates have float precision (about 1e-7 relative).
-/// Throws MeshError naming `path` when the file is missing, cannot be parsed, holds no
-/// triangles, fails validation, or when the options are invalid.
+/// Throws MeshError naming `path` when the file is missing, cannot be parsed (a PLY header is
+/// checked before assimp reads it: its line structure, and element counts the rest of the file
+/// can hold), references vertices it does not have, holds no triangles, fails validation, or
+/// when the options are invalid.
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
 
 /// As load_mesh(), from the `size` bytes of a mesh file held in memory at `data` (a file received
