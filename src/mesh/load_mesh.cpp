@@ -267,12 +267,38 @@ void configure(Assimp::Importer& importer) {
 // The longest PLY header checked in a file (bytes).
 constexpr size_t kMaxPlyHeader = 1 << 20;
 
-// JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the weld
-// in mesh_from_scene merges by position.
-// ValidateDataStructure runs first and rejects, among others, face indices out of range, which
-// a reader may let through and JoinIdenticalVertices would follow.
-constexpr unsigned kImportFlags =
-    aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
+// Reading: ValidateDataStructure rejects, among others, face indices out of range, which a
+// reader may let through and the later steps would follow.
+constexpr unsigned kReadFlags = aiProcess_ValidateDataStructure;
+// Then, once the primitive types are repaired (below): JoinIdenticalVertices only merges corners
+// equal in every attribute (normal, UV, ...); the weld in mesh_from_scene merges by position.
+constexpr unsigned kPostProcessFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
+
+/// Post-processes a scene assimp has read. assimp 5.2's readers can leave faces of no indices
+/// (a malformed PLY face list) and flag polygons that are not there; its Triangulate step then
+/// fails an assertion that aborts the process. So faces without indices are an error (MeshError
+/// naming `name`) and each mesh's primitive types are recomputed from its faces first. Returns
+/// null (the reason in the importer) when post-processing fails.
+const aiScene* post_process(Assimp::Importer& importer, const std::string& name) {
+  // The scene belongs to the importer, which hands it out const only to keep callers from
+  // freeing it; editing its flags in place is how post-processing steps work too.
+  aiScene* scene = const_cast<aiScene*>(importer.GetScene());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* mesh = scene->mMeshes[m];
+    if (mesh == nullptr) continue;
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      if (n == 0) fail(name, fmt::format("face {} of mesh {} has no vertex indices", f, m));
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return importer.ApplyPostProcessing(kPostProcessFlags);
+}
 
 /// The triangles of a parsed scene, welded and (with options.validate) validated as `name`.
 TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
@@ -333,7 +359,8 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   }
   Assimp::Importer importer;
   configure(importer);
-  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  const aiScene* scene = importer.ReadFile(path, kReadFlags);
+  if (scene != nullptr) scene = post_process(importer, path);
   if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
   return mesh_from_scene(*scene, path, options);
 }
@@ -351,7 +378,8 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
   check_ply_header(static_cast<const char*>(data), size, size, name);
   Assimp::Importer importer;
   configure(importer);
-  const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, format.c_str());
+  const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());
+  if (scene != nullptr) scene = post_process(importer, name);
   if (scene == nullptr) fail(name, fmt::format("cannot parse: {}", importer.GetErrorString()));
   return mesh_from_scene(*scene, name, options);
 }

@@ -427,6 +427,20 @@ TEST(LoadMesh, FaceIndexOutOfRangeIsAnError) {
                     {});
 }
 
+// Found by fuzz_mesh: for this PLY (a vertical tab joins two vertex lines) assimp's reader
+// left a face of no indices flagged as a polygon, and its Triangulate step failed an assertion
+// that aborted the process.
+TEST(LoadMesh, MisflaggedPolygonsDoNotAbort) {
+  TempDir dir;
+  const std::string path =
+      dir.write("misflagged.ply",
+                "ply\nformat ascii 1.0\ncomment hood_cloth\nelement vertex 1\nproperty double x\n"
+                "property double y\nproperty double h\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n0 0 0\v0.8 0 0\n0.5 0.5 0\n"
+                "0 0.5 0\n3 0 1 2\n3 0 2 3\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"face 0 of mesh 0 has no vertex indices"});
+}
+
 TEST(LoadMeshFromMemory, ReadsWhatLoadMeshReads) {
   TempDir dir;
   const TriMesh m = wavy();
