@@ -170,6 +170,12 @@ int weld_vertices(TriMesh& mesh, double tolerance) {
 
 namespace {
 
+// Whether `data` starts with assimp's PLY magic number: "ply" in any case.
+bool starts_like_ply(const char* data, size_t size) {
+  return size >= 3 && std::tolower(data[0] & 0xff) == 'p' && std::tolower(data[1] & 0xff) == 'l' &&
+         std::tolower(data[2] & 0xff) == 'y';
+}
+
 // assimp 5.2's PLY reader loops forever on some malformed headers (an "element" line without a
 // name) and reserves memory for the element counts the header claims. The header is checked
 // here first: the line structure of the PLY specification, and counts that the bytes after the
@@ -177,7 +183,7 @@ namespace {
 // file, of which `data` holds the first `available` bytes.
 void check_ply_header(const char* data, size_t available, std::uint64_t size,
                       const std::string& name) {
-  if (available < 3 || std::memcmp(data, "ply", 3) != 0) return;
+  if (!starts_like_ply(data, available)) return;
   static const std::set<std::string> kTypes = {
       "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
       "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
@@ -206,7 +212,9 @@ void check_ply_header(const char* data, size_t available, std::uint64_t size,
     std::vector<std::string> words;
     for (std::string w; line >> w;) words.push_back(w);
     if (line_number == 1) {
-      if (words.size() != 1 || words[0] != "ply") bad("the first line must be 'ply'");
+      if (words.size() != 1 || !starts_like_ply(words[0].data(), words[0].size())) {
+        bad("the first line must be 'ply'");
+      }
       continue;
     }
     if (words.empty()) continue;
@@ -350,7 +358,8 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     std::ifstream in(path, std::ios::binary);
     std::string head(3, '\0');
     in.read(head.data(), 3);
-    if (in.gcount() == 3 && head == "ply") {  // the PLY header, checked before assimp reads it
+    if (in.gcount() == 3 &&
+        starts_like_ply(head.data(), 3)) {  // the PLY header, checked before assimp reads it
       head.resize(kMaxPlyHeader);
       in.read(head.data() + 3, static_cast<std::streamsize>(head.size() - 3));
       const auto file_size = std::filesystem::file_size(path, ec);

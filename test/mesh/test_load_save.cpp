@@ -392,6 +392,9 @@ TEST(LoadMesh, MalformedPlyHeaderIsAnErrorNotAHang) {
   TempDir dir;
   const std::string path = dir.write("hang.ply", "ply\nformat ascii 1.0\nelement\n");
   expect_mesh_error([&] { load_mesh(path); }, path, {"malformed PLY header, line 3"});
+  // assimp takes the magic number in any case ("Ply" hung as well).
+  const std::string upper = dir.write("HANG.PLY", "Ply\nformat ascii 1.0\nelement\n");
+  expect_mesh_error([&] { load_mesh(upper); }, upper, {"malformed PLY header, line 3"});
   const std::string bytes = "ply\nformat ascii 1.0\nelement\nend_header\n";
   expect_mesh_error([&] { load_mesh_from_memory(bytes.data(), bytes.size(), "ply", "msg"); }, "msg",
                     {"malformed PLY header", "element NAME COUNT"});
