@@ -7,13 +7,20 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <set>
+#include <sstream>
+#include <string>
 #include <system_error>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include "hood_cloth/mesh/mesh.h"
 
@@ -36,8 +43,11 @@ struct CellHash {
 };
 
 /// Appends the triangles of every mesh under `node`, transformed to the scene root frame.
+/// Indices are checked: assimp's readers do not all check them (a PLY face naming vertex 20 of
+/// 4 came through), and aiProcess_ValidateDataStructure may not catch every case.
 void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
-             std::vector<Vec3>& vertices, std::vector<std::array<int, 3>>& triangles) {
+             const std::string& name, std::vector<Vec3>& vertices,
+             std::vector<std::array<int, 3>>& triangles) {
   Eigen::Matrix4d local;
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) local(r, c) = node.mTransformation[r][c];
@@ -48,6 +58,10 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
   const bool mirrored = to_root.topLeftCorner<3, 3>().determinant() < 0.0;
   std::vector<int> index;
   for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    if (node.mMeshes[m] >= scene.mNumMeshes || scene.mMeshes[node.mMeshes[m]] == nullptr) {
+      fail(name, fmt::format("node '{}' references mesh {} of {}", node.mName.C_Str(),
+                             node.mMeshes[m], scene.mNumMeshes));
+    }
     const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
     // Only vertices used by a triangle are kept: points and lines are dropped with their vertices.
     index.assign(mesh.mNumVertices, -1);
@@ -57,6 +71,10 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
       std::array<int, 3> tri;
       for (int k = 0; k < 3; ++k) {
         const unsigned v = face.mIndices[k];
+        if (v >= mesh.mNumVertices) {
+          fail(name, fmt::format("face {} of mesh {} references vertex {}, out of range [0, {})", f,
+                                 node.mMeshes[m], v, mesh.mNumVertices));
+        }
         if (index[v] < 0) {
           index[v] = static_cast<int>(vertices.size());
           const aiVector3D& p = mesh.mVertices[v];
@@ -70,7 +88,7 @@ void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& pa
     }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) {
-    collect(scene, *node.mChildren[c], to_root, vertices, triangles);
+    collect(scene, *node.mChildren[c], to_root, name, vertices, triangles);
   }
 }
 
@@ -150,35 +168,156 @@ int weld_vertices(TriMesh& mesh, double tolerance) {
   return n - num_kept;
 }
 
-TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+namespace {
+
+// Whether `data` starts with assimp's PLY magic number: "ply" in any case.
+bool starts_like_ply(const char* data, size_t size) {
+  return size >= 3 && std::tolower(data[0] & 0xff) == 'p' && std::tolower(data[1] & 0xff) == 'l' &&
+         std::tolower(data[2] & 0xff) == 'y';
+}
+
+// assimp 5.2's PLY reader loops forever on some malformed headers (an "element" line without a
+// name) and reserves memory for the element counts the header claims. The header is checked
+// here first: the line structure of the PLY specification, and counts that the bytes after the
+// header can hold (every property takes at least one byte). `size` is the size of the whole
+// file, of which `data` holds the first `available` bytes.
+void check_ply_header(const char* data, size_t available, std::uint64_t size,
+                      const std::string& name) {
+  if (!starts_like_ply(data, available)) return;
+  static const std::set<std::string> kTypes = {
+      "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
+      "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+  struct Element {
+    std::string name;
+    std::uint64_t count = 0;
+    std::uint64_t properties = 0;
+  };
+  std::vector<Element> elements;
+  size_t pos = 0;
+  int line_number = 0;
+  bool format = false;
+  const auto bad = [&](const std::string& why) {
+    fail(name, fmt::format("malformed PLY header, line {}: {}", line_number, why));
+  };
+  while (true) {
+    if (pos >= available) {
+      line_number = 0;
+      bad(fmt::format("no end_header in the first {} bytes", available));
+    }
+    const char* end = static_cast<const char*>(std::memchr(data + pos, '\n', available - pos));
+    const size_t stop = end != nullptr ? static_cast<size_t>(end - data) : available;
+    std::istringstream line(std::string(data + pos, stop - pos));
+    pos = stop + 1;
+    ++line_number;
+    std::vector<std::string> words;
+    for (std::string w; line >> w;) words.push_back(w);
+    if (line_number == 1) {
+      if (words.size() != 1 || !starts_like_ply(words[0].data(), words[0].size())) {
+        bad("the first line must be 'ply'");
+      }
+      continue;
+    }
+    if (words.empty()) continue;
+    const std::string& key = words[0];
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "end_header") break;
+    if (key == "format") {
+      if (words.size() != 3 || (words[1] != "ascii" && words[1] != "binary_little_endian" &&
+                                words[1] != "binary_big_endian")) {
+        bad("expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
+      }
+      format = true;
+    } else if (key == "element") {
+      if (words.size() != 3 || words[2].empty() || words[2].size() > 18 ||
+          !std::all_of(words[2].begin(), words[2].end(),
+                       [](char c) { return c >= '0' && c <= '9'; })) {
+        bad("expected 'element NAME COUNT'");
+      }
+      elements.push_back({words[1], std::stoull(words[2]), 0});
+    } else if (key == "property") {
+      if (elements.empty()) bad("a property before any element");
+      const bool list = words.size() == 5 && words[1] == "list" && kTypes.count(words[2]) &&
+                        kTypes.count(words[3]);
+      if (!list && (words.size() != 3 || !kTypes.count(words[1]))) {
+        bad("expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
+      }
+      ++elements.back().properties;
+    } else {
+      bad(fmt::format("unknown keyword '{}'", key));
+    }
+  }
+  if (!format) fail(name, "malformed PLY header: no format line");
+  const std::uint64_t body = size > pos ? size - pos : 0;
+  for (const Element& e : elements) {
+    if (e.properties > 0 && e.count > body / e.properties) {
+      fail(name, fmt::format("the PLY header declares {} '{}' elements of {} properties, more "
+                             "than the {} bytes after it can hold",
+                             e.count, e.name, e.properties, body));
+    }
+  }
+}
+
+void check_options(const std::string& name, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0.0) {
-    fail(path, fmt::format("scale must be finite and > 0, got {}", options.scale));
+    fail(name, fmt::format("scale must be finite and > 0, got {}", options.scale));
   }
   if (!std::isfinite(options.weld_tolerance) || options.weld_tolerance < 0.0) {
-    fail(path,
+    fail(name,
          fmt::format("weld_tolerance must be finite and >= 0 m, got {}", options.weld_tolerance));
   }
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) fail(path, "file does not exist");
-  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+}
 
-  Assimp::Importer importer;
+void configure(Assimp::Importer& importer) {
   // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  // JoinIdenticalVertices only merges corners equal in every attribute (normal, UV, ...); the
-  // weld below merges by position.
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
-  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+}
 
+// The longest PLY header checked in a file (bytes).
+constexpr size_t kMaxPlyHeader = 1 << 20;
+
+// Reading: ValidateDataStructure rejects, among others, face indices out of range, which a
+// reader may let through and the later steps would follow.
+constexpr unsigned kReadFlags = aiProcess_ValidateDataStructure;
+// Then, once the primitive types are repaired (below): JoinIdenticalVertices only merges corners
+// equal in every attribute (normal, UV, ...); the weld in mesh_from_scene merges by position.
+constexpr unsigned kPostProcessFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
+
+/// Post-processes a scene assimp has read. assimp 5.2's readers can leave faces of no indices
+/// (a malformed PLY face list) and flag polygons that are not there; its Triangulate step then
+/// fails an assertion that aborts the process. So faces without indices are an error (MeshError
+/// naming `name`) and each mesh's primitive types are recomputed from its faces first. Returns
+/// null (the reason in the importer) when post-processing fails.
+const aiScene* post_process(Assimp::Importer& importer, const std::string& name) {
+  // The scene belongs to the importer, which hands it out const only to keep callers from
+  // freeing it; editing its flags in place is how post-processing steps work too.
+  aiScene* scene = const_cast<aiScene*>(importer.GetScene());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* mesh = scene->mMeshes[m];
+    if (mesh == nullptr) continue;
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      if (n == 0) fail(name, fmt::format("face {} of mesh {} has no vertex indices", f, m));
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return importer.ApplyPostProcessing(kPostProcessFlags);
+}
+
+/// The triangles of a parsed scene, welded and (with options.validate) validated as `name`.
+TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
+                        const MeshLoadOptions& options) {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
-  if (scene->mRootNode != nullptr) {
-    collect(*scene, *scene->mRootNode, Eigen::Matrix4d::Identity(), vertices, triangles);
+  if (scene.mRootNode != nullptr) {
+    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), name, vertices, triangles);
   }
   if (triangles.empty()) {
-    fail(path, "no triangles in the file (points and lines are ignored)");
+    fail(name, "no triangles in the file (points and lines are ignored)");
   }
 
   TriMesh mesh;
@@ -201,10 +340,57 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
       if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) mesh.faces.row(kept++) = t;
     }
     mesh.faces.conservativeResize(kept, 3);
-    if (kept == 0) fail(path, "no triangles left: welding collapsed them all");
+    if (kept == 0) fail(name, "no triangles left: welding collapsed them all");
   }
-  validate_mesh(mesh, path, options.validation);
+  validate_mesh(mesh, name, options.validation);
   return mesh;
+}
+
+}  // namespace
+
+TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+  check_options(path, options);
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) fail(path, "file does not exist");
+  if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(3, '\0');
+    in.read(head.data(), 3);
+    if (in.gcount() == 3 &&
+        starts_like_ply(head.data(), 3)) {  // the PLY header, checked before assimp reads it
+      head.resize(kMaxPlyHeader);
+      in.read(head.data() + 3, static_cast<std::streamsize>(head.size() - 3));
+      const auto file_size = std::filesystem::file_size(path, ec);
+      check_ply_header(head.data(), static_cast<size_t>(3 + in.gcount()), ec ? 0 : file_size, path);
+    }
+  }
+  Assimp::Importer importer;
+  configure(importer);
+  const aiScene* scene = importer.ReadFile(path, kReadFlags);
+  if (scene != nullptr) scene = post_process(importer, path);
+  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  return mesh_from_scene(*scene, path, options);
+}
+
+TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& format,
+                              const std::string& name, const MeshLoadOptions& options) {
+  check_options(name, options);
+  if (size == 0) fail(name, "no bytes");
+  // assimp takes the format hint as a bare extension of limited length.
+  if (format.size() > 16 ||
+      !std::all_of(format.begin(), format.end(), [](char c) { return std::isalnum(c & 0xff); })) {
+    fail(name,
+         fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
+  }
+  check_ply_header(static_cast<const char*>(data), size, size, name);
+  Assimp::Importer importer;
+  configure(importer);
+  const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());
+  if (scene != nullptr) scene = post_process(importer, name);
+  if (scene == nullptr) fail(name, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  return mesh_from_scene(*scene, name, options);
 }
 
 }  // namespace hood_cloth

@@ -29,6 +29,8 @@ struct Where {
 void check_keys(const YAML::Node& node, const Where& where, const std::set<std::string>& allowed) {
   if (!node.IsMap()) where.fail("expected a mapping");
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar())
+      where.fail(fmt::format("a key is not a string: '{}'", YAML::Dump(kv.first)));
     const auto key = kv.first.as<std::string>();
     if (!allowed.count(key)) {
       std::string list;
@@ -149,10 +151,12 @@ std::string find_package_root(const std::string& path) {
   return "";
 }
 
-SceneConfig SceneConfig::load(const std::string& path) {
+namespace {
+
+// The scene of a parsed YAML document, as if read from `path`.
+SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   SceneConfig cfg;
   cfg.path = path;
-  const YAML::Node root = load_yaml(path);
   const Where top{path, ""};
   check_keys(root, top,
              {"name", "dt", "body", "garments", "frames", "frames_motion", "physics", "solver",
@@ -275,6 +279,31 @@ SceneConfig SceneConfig::load(const std::string& path) {
   }
   cfg.validate();
   return cfg;
+}
+
+// scene_from_yaml with any yaml-cpp error it did not anticipate as a SceneError naming the file.
+SceneConfig checked_scene_from_yaml(const YAML::Node& root, const std::string& path) {
+  try {
+    return scene_from_yaml(root, path);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: {}", path, e.what()));
+  }
+}
+
+}  // namespace
+
+SceneConfig SceneConfig::load(const std::string& path) {
+  return checked_scene_from_yaml(load_yaml(path), path);
+}
+
+SceneConfig SceneConfig::parse(const std::string& text, const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(fmt::format("{}: not valid YAML: {}", path, e.what()));
+  }
+  return checked_scene_from_yaml(root, path);
 }
 
 void SceneConfig::validate() const {

@@ -386,6 +386,87 @@ TEST(LoadMesh, FailsOnUnparseableFile) {
   }
 }
 
+// Found by fuzz_mesh: assimp's PLY reader never returned on an "element" line without a name
+// (and reserves what a header's counts claim); the header is checked before assimp sees it.
+TEST(LoadMesh, MalformedPlyHeaderIsAnErrorNotAHang) {
+  TempDir dir;
+  const std::string path = dir.write("hang.ply", "ply\nformat ascii 1.0\nelement\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"malformed PLY header, line 3"});
+  // assimp takes the magic number in any case ("Ply" hung as well).
+  const std::string upper = dir.write("HANG.PLY", "Ply\nformat ascii 1.0\nelement\n");
+  expect_mesh_error([&] { load_mesh(upper); }, upper, {"malformed PLY header, line 3"});
+  const std::string bytes = "ply\nformat ascii 1.0\nelement\nend_header\n";
+  expect_mesh_error([&] { load_mesh_from_memory(bytes.data(), bytes.size(), "ply", "msg"); }, "msg",
+                    {"malformed PLY header", "element NAME COUNT"});
+  const std::string unterminated = "ply\nformat ascii 1.0\nelement vertex 1\n";
+  expect_mesh_error(
+      [&] { load_mesh_from_memory(unterminated.data(), unterminated.size(), "", "msg"); }, "msg",
+      {"no end_header"});
+}
+
+TEST(LoadMesh, PlyCountsBeyondTheFileAreAnError) {
+  TempDir dir;
+  const std::string path =
+      dir.write("lying.ply",
+                "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+                "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n0123456789");
+  expect_mesh_error([&] { load_mesh(path); }, path,
+                    {"declares 4000000000 'vertex' elements", "10 bytes after it"});
+}
+
+// Found by fuzz_mesh: assimp's PLY reader passed a face naming vertex 20 of 3 through, and the
+// loader indexed its vertex table with it (heap-buffer-overflow).
+TEST(LoadMesh, FaceIndexOutOfRangeIsAnError) {
+  TempDir dir;
+  const std::string path = dir.write(
+      "bad_index.ply",
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 20 1\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"out of range"});
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), obj.size(), "obj", "obj"); }, "obj",
+                    {});
+}
+
+// Found by fuzz_mesh: for this PLY (a vertical tab joins two vertex lines) assimp's reader
+// left a face of no indices flagged as a polygon, and its Triangulate step failed an assertion
+// that aborted the process.
+TEST(LoadMesh, MisflaggedPolygonsDoNotAbort) {
+  TempDir dir;
+  const std::string path =
+      dir.write("misflagged.ply",
+                "ply\nformat ascii 1.0\ncomment hood_cloth\nelement vertex 1\nproperty double x\n"
+                "property double y\nproperty double h\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n0 0 0\v0.8 0 0\n0.5 0.5 0\n"
+                "0 0.5 0\n3 0 1 2\n3 0 2 3\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"face 0 of mesh 0 has no vertex indices"});
+}
+
+TEST(LoadMeshFromMemory, ReadsWhatLoadMeshReads) {
+  TempDir dir;
+  const TriMesh m = wavy();
+  for (const char* ext : {"obj", "ply", "stl"}) {
+    const std::string path = dir.file(std::string("wavy.") + ext);
+    save_mesh(m, path);
+    const std::string bytes = read_all(path);
+    const TriMesh from_file = load_mesh(path);
+    for (const std::string& hint : {std::string(ext), std::string()}) {
+      const TriMesh from_memory = load_mesh_from_memory(bytes.data(), bytes.size(), hint, "mem");
+      EXPECT_EQ(from_memory.vertices, from_file.vertices) << ext << " hint '" << hint << "'";
+      EXPECT_EQ(from_memory.faces, from_file.faces) << ext << " hint '" << hint << "'";
+    }
+  }
+  const std::string obj = read_all(dir.file("wavy.obj"));
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), 0, "obj", "empty"); }, "empty",
+                    {"no bytes"});
+  expect_mesh_error([&] { load_mesh_from_memory(obj.data(), obj.size(), ".obj", "dot"); }, "dot",
+                    {"invalid format hint"});
+  expect_mesh_error([&] { load_mesh_from_memory("garbage", 7, "stl", "junk"); }, "junk",
+                    {"cannot parse"});
+}
+
 TEST(LoadMesh, FailsWithoutTriangles) {
   TempDir dir;
   const std::string path = dir.write("wire.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\np 1\n");

@@ -145,9 +145,26 @@ TEST(Safetensors, WrongDtypeAndShapeAreRejected) {
                            R"("data_offsets":[0,8]}})",
                            8),
                "overflows");
+  // 2^61 doubles are 2^64 bytes, which wrapped around to 0 and matched empty offsets.
+  expect_error(with_header(R"({"a":{"dtype":"F64","shape":[2305843009213693952],)"
+                           R"("data_offsets":[0,0]}})",
+                           0),
+               "overflows");
   // A shape that needs more bytes than its offsets span.
   expect_error(with_header(R"({"a":{"dtype":"F64","shape":[2],"data_offsets":[0,8]}})", 8),
                "needs 16");
+}
+
+// Found with fuzz_safetensors on a crafted 2 MB file (a deep "shape"): the message dumped it, and
+// nlohmann's dump() recursed once per bracket until the stack overflowed.
+TEST(Safetensors, DeeplyNestedValuesGiveABriefMessage) {
+  const size_t depth = 300000;  // far past what dump() recursed through on an 8 MB stack
+  const std::string deep = std::string(depth, '[') + std::string(depth, ']');
+  expect_error(
+      with_header(R"({"a":{"dtype":"F32","shape":)" + deep + R"(,"data_offsets":[0,0]}})", 0),
+      "shape [[...]] has an extent");
+  expect_error(with_header(R"({"a":{"dtype":)" + deep + R"(,"shape":[],"data_offsets":[0,4]}})", 4),
+               "unsupported dtype [[...]]");
 }
 
 TEST(Safetensors, SerializeRejectsInconsistentTensors) {
@@ -159,6 +176,12 @@ TEST(Safetensors, SerializeRejectsInconsistentTensors) {
   f.tensors["a"] = t;
   EXPECT_THROW(serialize_safetensors(f), SafetensorsError);
   EXPECT_THROW(Tensor::from_f32({2, 2}, {1, 2, 3}), SafetensorsError);
+  TensorFile wrapping;  // 2^61 doubles: the byte count wrapped around to 0
+  Tensor huge;
+  huge.dtype = DType::kF64;
+  huge.shape = {std::int64_t{1} << 61};
+  wrapping.tensors["a"] = huge;
+  EXPECT_THROW(serialize_safetensors(wrapping), SafetensorsError);
 }
 
 }  // namespace
