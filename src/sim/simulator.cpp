@@ -196,9 +196,11 @@ void Simulator::reset(SceneState& state) const {
   state.last_reports.resize(model_.garments.size());
   state.still_steps.assign(model_.garments.size(), 0);
   state.fallback_steps.assign(model_.garments.size(), 0);
+  state.body_drift.assign(model_.garments.size(), 0.0);
 }
 
-bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int garment) const {
+bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int garment,
+                             double* body_move) const {
   const RestConfig& rest = model_.config.rest;
   const double limit2 = rest.body_speed * rest.body_speed;
   const Points& x = state.x_curr[garment];
@@ -209,12 +211,14 @@ bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int
   const Eigen::RowVector3d lo = x.colwise().minCoeff().array() - rest.wake_distance;
   const Eigen::RowVector3d hi = x.colwise().maxCoeff().array() + rest.wake_distance;
   const Points& body = state.body.body;
+  double fastest2 = 0;
   for (Eigen::Index b = 0; b < body.rows(); ++b) {
     const auto p = body.row(b);
     if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
-    if ((next.body.row(b) - p).squaredNorm() >= limit2) return false;
+    fastest2 = std::max(fastest2, (next.body.row(b) - p).squaredNorm());
   }
-  return true;
+  *body_move = std::sqrt(fastest2);
+  return fastest2 < limit2;
 }
 
 void Simulator::step(SceneState& state, const BodyFrame& next) {
@@ -241,6 +245,7 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   const size_t num_garments = model_.garments.size();
   if (state.still_steps.size() != num_garments) state.still_steps.assign(num_garments, 0);
   if (state.fallback_steps.size() != num_garments) state.fallback_steps.assign(num_garments, 0);
+  if (state.body_drift.size() != num_garments) state.body_drift.assign(num_garments, 0.0);
   awake_.assign(num_garments, 1);
   // Pin targets at t+1 and the potential of every awake garment: Newton minimises it, the
   // network's prediction is measured with it.
@@ -261,13 +266,21 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       // Still means the inputs and the garment itself, for still_steps steps in a row: a
       // swinging garment is slow only for a moment at each turning point.
       int& still = state.still_steps[g];
-      bool slow = inputs_still(state, next, static_cast<int>(g));
+      double body_move = 0;
+      bool slow = inputs_still(state, next, static_cast<int>(g), &body_move);
+      if (still >= rest.still_steps) {
+        // Asleep: a body creeping slower than body_speed per step must not sink into the held
+        // garment unnoticed, so its motion adds up (pins are compared with the held state).
+        state.body_drift[g] += body_move;
+        slow = slow && state.body_drift[g] < rest.body_speed;
+      }
       const double limit2 = rest.garment_speed * rest.garment_speed;
       for (Eigen::Index v = 0; slow && v < x_curr.rows(); ++v) {
         slow = garment.cloth.is_pinned(static_cast<int>(v)) ||
                (x_curr.row(v) - state.x_prev[g].row(v)).squaredNorm() < limit2;
       }
       still = slow ? still + 1 : 0;
+      if (!slow) state.body_drift[g] = 0.0;
       awake_[g] = still < rest.still_steps;
     }
     state.last_reports[g].asleep = !awake_[g];

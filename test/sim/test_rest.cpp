@@ -126,6 +126,17 @@ TEST(RestSwitch, BodyMovingNearWakesTheClothAndFarAwayDoesNot) {
   // The near patch moves: awake on that step.
   sim.step(state, body_moved(slept + 6, 0, near.num_vertices(), 0.005));
   EXPECT_FALSE(state.last_reports[0].asleep);
+
+  // Asleep again, the near patch creeps at 0.04 mm per step, under body_speed (0.1 mm): its
+  // motion adds up, and the cloth wakes on the step it passes 0.1 mm in all (the third).
+  const int again = settle(sim, model, state, 400);
+  ASSERT_GT(again, 0);
+  int woke = 0;
+  for (int k = 1; k <= 10 && woke == 0; ++k) {
+    sim.step(state, body_moved(again + k, 0, near.num_vertices(), 0.00004));
+    if (!state.last_reports[0].asleep) woke = k;
+  }
+  EXPECT_EQ(woke, 3);
 }
 
 TEST(RestSwitch, SleepingGarmentsLeaveTheNetworkBatch) {

@@ -117,6 +117,8 @@ struct SceneState {
   /// Per garment, consecutive steps with its body neighbourhood, pins and free vertices still
   /// (rest switch).
   std::vector<int> still_steps;
+  /// Per garment, m: how far the body near it moved (summed per step) while it slept.
+  std::vector<double> body_drift;
   /// Per garment, steps whose network prediction the fallback replaced, since reset().
   std::vector<std::int64_t> fallback_steps;
 };
@@ -140,7 +142,8 @@ class Simulator {
   /// t+1, lumped masses, materials, dt, the body at t-1, t, t+1). With config.rest.enabled, a
   /// garment whose pins and nearby body vertices moved less than rest.body_speed and whose free
   /// vertices moved less than rest.garment_speed per step, for rest.still_steps steps in a row,
-  /// is held in place at zero velocity (asleep) until its pins or nearby body move again.
+  /// is held in place at zero velocity (asleep) until its pins leave the held state by
+  /// rest.body_speed or the body near it has moved that far in all since it fell asleep.
   /// Fills state.last_reports.
   /// Throws Error on a frame-count or body-size mismatch; ModelError when the network rejects
   /// the inputs.
@@ -170,7 +173,10 @@ class Simulator {
   Eigen::VectorXd gradient_;
   std::vector<char> awake_;  // per garment, this step
   void predict_network(SceneState& state, const BodyFrame& next, bool has_body);
-  bool inputs_still(const SceneState& state, const BodyFrame& next, int garment) const;
+  // Pins within rest.body_speed of the held state and the body near the garment moving less
+  // than that from t to t+1 (its largest displacement there, m, in *body_move).
+  bool inputs_still(const SceneState& state, const BodyFrame& next, int garment,
+                    double* body_move) const;
 };
 
 /// Measures of a garment configuration against the body and its rest shape.
