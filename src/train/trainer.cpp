@@ -169,21 +169,32 @@ struct Trainer::Impl {
     std::copy(t.data_ptr<double>(), t.data_ptr<double>() + v.size(), v.begin());
   }
 
-  // Averages the gradients over the ranks: flattened into one buffer, one all-reduce.
+  // Averages the gradients over the ranks: flattened into one buffer, one all-reduce. A
+  // parameter no rank used keeps an undefined gradient, so Adam skips it as in one process.
   void average_gradients() {
     if (world_size == 1) return;
-    std::vector<torch::Tensor> grads;
-    for (auto& p : net->parameters()) {
-      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-      grads.push_back(p.grad().reshape({-1}));
+    const std::vector<torch::Tensor> params = net->parameters();
+    std::vector<torch::Tensor> parts;
+    std::vector<float> used;  // per parameter: 1 where this rank has a gradient
+    for (const auto& p : params) {
+      const bool defined = p.grad().defined();
+      parts.push_back(defined ? p.grad().reshape({-1}) : torch::zeros({p.numel()}));
+      used.push_back(defined ? 1.0f : 0.0f);
     }
-    torch::Tensor flat = torch::cat(grads);
+    parts.push_back(torch::tensor(used));
+    torch::Tensor flat = torch::cat(parts);
     comm->all_reduce_sum(flat);
+    const auto* users = flat.data_ptr<float>() + (flat.numel() - used.size());
     flat.div_(static_cast<double>(world_size));
     std::int64_t offset = 0;
-    for (auto& p : net->parameters()) {
+    for (size_t i = 0; i < params.size(); ++i) {
+      torch::Tensor p = params[i];
       const std::int64_t n = p.numel();
-      p.mutable_grad().copy_(flat.narrow(0, offset, n).view_as(p));
+      if (users[i] > 0) {
+        p.mutable_grad() = flat.narrow(0, offset, n).view_as(p).clone();
+      } else {
+        p.mutable_grad() = torch::Tensor();
+      }
       offset += n;
     }
   }
