@@ -171,6 +171,9 @@ if(CATKIN_ENABLE_TESTING)
         HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HOOD_BINARY_DIR="${CATKIN_DEVEL_PREFIX}")
       if(concern STREQUAL "ros")
         target_link_libraries(test_${concern} hood_cloth_ros hood_cloth_core)
+      elseif(concern STREQUAL "tools")
+        target_link_libraries(test_${concern} hood_cloth_ros hood_cloth_core)
+        add_dependencies(test_${concern} hood_sim)  # the tests run the real executables
       elseif(concern STREQUAL "train")
         target_link_libraries(test_${concern} hood_cloth_train hood_cloth_core)
         add_dependencies(test_${concern} hood_train)  # test_distributed runs it

@@ -147,6 +147,13 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   const double dt = config.dt;
   Points x, v;
   for (int i = 0; i < total; ++i) {
+    if (options.stop && *options.stop) {
+      // The writer's destructor removes the partial bag; nothing earlier is touched.
+      if (options.progress) std::fprintf(stderr, "\n");
+      fmt::print(stderr, "stopped after {} of {} input frames: {} left as it was\n", i, total,
+                 options.output);
+      return kOfflineSimInterrupted;
+    }
     const double t_in = motion.times[static_cast<size_t>(i)];
     while (state.time + 1e-9 < t_in) {
       previous = state;

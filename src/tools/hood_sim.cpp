@@ -1,12 +1,21 @@
 // hood_sim: offline simulation of a scene over a body-motion bag (no roscore).
 #include <CLI/CLI.hpp>
 
+#include <csignal>
 #include <iostream>
 
 #include "hood_cloth/ros/offline_sim.h"
 
+namespace {
+volatile std::sig_atomic_t stop_requested = 0;
+void request_stop(int) { stop_requested = 1; }
+}  // namespace
+
 int main(int argc, char** argv) {
   hood_cloth::OfflineSimOptions o;
+  o.stop = &stop_requested;  // Ctrl-C / SIGTERM: stop between frames, leave earlier output
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
   CLI::App app{"Simulate the garments of a scene over a body-motion bag; write a garment bag."};
   app.add_option("scene", o.scene, "scene YAML")->required()->check(CLI::ExistingFile);
   app.add_option("-m,--motion", o.motion, "body-motion bag (default: the scene's)");

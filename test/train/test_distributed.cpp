@@ -3,12 +3,9 @@
 // of two, a run resumed by two processes from a one-process checkpoint matches the
 // uninterrupted run, and ranks that disagree or a batch that does not divide fail clearly.
 #include <arpa/inet.h>
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
-#include <spawn.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,12 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "../common/process.h"
 #include "../common/temp_dir.h"
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/train/distributed.h"
 #include "hood_cloth/train/train_config.h"
-
-extern char** environ;
 
 namespace hood_cloth {
 namespace {
@@ -65,34 +61,11 @@ int free_port() {
   return ntohs(addr.sin_port);
 }
 
-// Starts hood_train with `args`, its output in `log`; returns the pid.
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  std::vector<std::string> all{kHoodTrain};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, kHoodTrain.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  EXPECT_EQ(rc, 0) << "cannot start " << kHoodTrain;
-  return pid;
+  return testing::spawn(kHoodTrain, args, log);
 }
-
-int wait_exit(pid_t pid) {
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using testing::slurp;
+using testing::wait_exit;
 
 std::string rank_log(const std::string& dir, int rank) {
   return dir + ".rank" + std::to_string(rank) + ".log";

@@ -2,6 +2,7 @@
 // (with the input stamps) and a JSON summary out. No roscore needed.
 #pragma once
 
+#include <csignal>
 #include <string>
 
 namespace hood_cloth {
@@ -18,12 +19,21 @@ struct OfflineSimOptions {
   std::string weights;
   int max_frames = 0;    ///< 0 = every input frame
   bool progress = true;  ///< progress bar on stderr
+  /// Set asynchronously (a signal handler) to stop the run between frames: the partial output
+  /// is removed and any earlier output at options.output is left untouched. nullptr = never.
+  const volatile std::sig_atomic_t* stop = nullptr;
 };
 
+/// Exit code of a run stopped through OfflineSimOptions::stop (128 + SIGINT, as a shell reports).
+constexpr int kOfflineSimInterrupted = 130;
+
 /// Runs the simulation with the scene's solver (or options.solver / options.weights) and
-/// returns the process exit code (0 on success, 2 when a garment became non-finite). Throws
+/// returns the process exit code (0 on success, 2 when a garment became non-finite,
+/// kOfflineSimInterrupted when options.stop was set before the last frame). Throws
 /// Error on bad input (scene, bag, mesh, URDF, network model), naming the file and the reason. The
-/// output bag is written to a temporary file and renamed when complete.
+/// output bag is written to `<output>.partial` and renamed when complete, so a run that fails,
+/// is stopped or is killed never replaces an earlier output (a SIGKILL leaves the .partial file
+/// behind; the next run overwrites it).
 int run_offline_simulation(const OfflineSimOptions& options);
 
 }  // namespace hood_cloth

@@ -1,0 +1,151 @@
+// The offline command, as a user runs it: the real hood_sim executable on a small scene whose
+// frames bag the test writes. One garment message per input frame with the input stamps; a run
+// that is stopped (SIGTERM) or killed (SIGKILL) mid-way leaves the earlier output untouched.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "../common/grid_mesh.h"
+#include "../common/process.h"
+#include "../common/temp_dir.h"
+#include "hood_cloth/mesh/mesh.h"
+#include "hood_cloth/ros/bag_io.h"
+
+namespace hood_cloth {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::slurp;
+using testing::wait_exit;
+
+const std::string kHoodSim = std::string(HOOD_BINARY_DIR) + "/lib/hood_cloth/hood_sim";
+constexpr double kStartStamp = 1000.0;  // s, the first input frame's stamp
+
+// A 6 x 6 cloth (36 vertices, 4 cm spacing) held at its top corners by the frame `hand`, which
+// sways along x; no body. `frames` input frames at 30 Hz.
+struct SmallScene {
+  testing::TempDir dir;
+  std::string scene;
+  explicit SmallScene(int frames) {
+    TriMesh cloth = testing::grid_mesh(6, 6, 0.04);
+    save_mesh(cloth, dir.file("cloth.obj"));
+    write_motion("sway.bag", frames);
+    scene = dir.write("scene.yaml",
+                      "name: small\n"
+                      "frames:\n  - {name: hand}\n"
+                      "frames_motion: sway.bag\n"
+                      "garments:\n"
+                      "  - name: cloth\n    mesh: cloth.obj\n"
+                      "    pins: [{name: top, frame: hand, vertices: [0, 5]}]\n"
+                      "solver: {type: newton}\n");
+  }
+  // Writes a bag of `frames` poses of `hand` (30 Hz) to `name`; returns its path.
+  std::string write_motion(const std::string& name, int frames) const {
+    FrameMotion m;
+    m.name = name;
+    m.start_stamp = kStartStamp;
+    m.frame_names = {"hand"};
+    m.poses.resize(1);
+    for (int i = 0; i < frames; ++i) {
+      m.times.push_back(i / 30.0);
+      Isometry pose = Isometry::Identity();
+      pose.translation() = Vec3(0.05 * std::sin(i / 10.0), 0.0, 0.0);
+      m.poses[0].push_back(pose);
+    }
+    const std::string path = dir.file(name);
+    write_frame_motion_bag(path, m, "world");
+    return path;
+  }
+  // Runs hood_sim to completion with `extra` arguments; returns its exit status.
+  int run(const std::vector<std::string>& extra) const {
+    std::vector<std::string> args{scene, "--no-progress"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const std::string log = dir.file("run.log");
+    const int rc = wait_exit(testing::spawn(kHoodSim, args, log));
+    EXPECT_EQ(rc, 0) << slurp(log);
+    return rc;
+  }
+};
+
+TEST(HoodSim, WritesOneGarmentMessagePerInputFrameWithTheInputStamps) {
+  SmallScene s(45);
+  const std::string out = s.dir.file("out.bag"), summary = s.dir.file("out.json");
+  ASSERT_EQ(s.run({"-o", out, "-s", summary}), 0);
+  const std::vector<GarmentBagFrame> frames = read_garment_bag(out);
+  ASSERT_EQ(frames.size(), 45u);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_NEAR(frames[i].stamp, kStartStamp + static_cast<double>(i) / 30.0, 1e-6) << i;
+    EXPECT_EQ(frames[i].garment, "cloth");
+    ASSERT_EQ(frames[i].vertices.rows(), 36);
+    EXPECT_TRUE(frames[i].vertices.allFinite()) << i;
+  }
+  EXPECT_NE(slurp(summary).find("\"input_frames\": 45"), std::string::npos) << slurp(summary);
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  // --max-frames cuts the run, still one message per frame answered.
+  ASSERT_EQ(s.run({"-o", out, "-n", "7"}), 0);
+  EXPECT_EQ(read_garment_bag(out).size(), 7u);
+}
+
+// Starts a long run over `out`, waits until its partial bag holds at least one flushed chunk
+// (rosbag writes in chunks of 768 KB, ~230 frames of this scene), then sends `signal_number`.
+// Returns the run's exit status.
+int interrupt_long_run(const SmallScene& s, const std::string& out, int signal_number) {
+  const std::string long_motion = s.write_motion("long.bag", 20000);
+  const std::string log = s.dir.file("long.log");
+  const pid_t pid = testing::spawn(kHoodSim,
+                                   {s.scene, "--no-progress", "--frames-motion", long_motion, "-o",
+                                    out, "-s", s.dir.file("out.json")},
+                                   log);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  std::error_code ec;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto size = fs::file_size(out + ".partial", ec);
+    if (!ec && size > 800 * 1024) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_GT(fs::file_size(out + ".partial", ec), 800u * 1024u) << "the run never got going\n"
+                                                               << slurp(log);
+  kill(pid, signal_number);
+  return wait_exit(pid);
+}
+
+TEST(HoodSim, StoppedMidRunLeavesTheEarlierOutputAndRemovesThePartialBag) {
+  SmallScene s(30);
+  const std::string out = s.dir.file("out.bag"), summary = s.dir.file("out.json");
+  ASSERT_EQ(s.run({"-o", out, "-s", summary}), 0);
+  const std::string earlier_bag = slurp(out), earlier_summary = slurp(summary);
+  ASSERT_FALSE(earlier_bag.empty());
+
+  EXPECT_EQ(interrupt_long_run(s, out, SIGTERM), 130) << slurp(s.dir.file("long.log"));
+  EXPECT_NE(slurp(s.dir.file("long.log")).find("stopped after"), std::string::npos);
+  EXPECT_EQ(slurp(out), earlier_bag);
+  EXPECT_EQ(slurp(summary), earlier_summary);
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  EXPECT_EQ(read_garment_bag(out).size(), 30u);
+}
+
+TEST(HoodSim, KilledMidRunLeavesTheEarlierOutputIntactAndTheNextRunCompletes) {
+  SmallScene s(30);
+  const std::string out = s.dir.file("out.bag"), summary = s.dir.file("out.json");
+  ASSERT_EQ(s.run({"-o", out, "-s", summary}), 0);
+  const std::string earlier_bag = slurp(out), earlier_summary = slurp(summary);
+
+  EXPECT_EQ(interrupt_long_run(s, out, SIGKILL), 128 + SIGKILL);
+  EXPECT_EQ(slurp(out), earlier_bag);
+  EXPECT_EQ(slurp(summary), earlier_summary);
+  EXPECT_EQ(read_garment_bag(out).size(), 30u);
+
+  // The killed run's .partial is left behind; the next run writes over it and completes.
+  ASSERT_EQ(s.run({"-o", out, "-s", summary, "-n", "12"}), 0);
+  EXPECT_EQ(read_garment_bag(out).size(), 12u);
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+}
+
+}  // namespace
+}  // namespace hood_cloth
