@@ -72,3 +72,20 @@ sole_points:
 align_start: true
 # The mannequin's rest root pose (Mannequin::rest_root), where the lead-in starts.
 rest_root: {xyz: [0, 0, 0.95], rpy: [0, 0, 0]}
+# Body self-contact. The captured subject's hands brush its hips and thighs while walking; the
+# mannequin's hips are wider, so the same arm pose put the left hand up to 76 mm inside the
+# pelvis and thigh (CMU 131_02), where no cloth between them can stay outside both. Each arm is
+# turned out at the shoulder by the least angle that keeps its forearm and hand `margin` outside
+# these links, smoothed over +-`smoothing` s (hood_cloth::keep_links_clear, mocap/clearance.h).
+# Not removed: 131_01's kneel rests the right forearm on the raised right thigh for about 5
+# frames (60 mm deep; turning out by max_angle gains 4 mm, raising the arm forward as a second
+# rule 30 mm while it disturbed other frames): that real contact stays.
+clearance:
+  margin: 0.01      # m
+  smoothing: 0.25   # s
+  max_angle: 0.5    # rad per rule
+  rules:
+    - {joint: left_shoulder_abduction, links: [left_forearm, left_hand],
+       obstacles: [pelvis, abdomen, left_thigh]}
+    - {joint: right_shoulder_abduction, links: [right_forearm, right_hand],
+       obstacles: [pelvis, abdomen, right_thigh]}

@@ -148,6 +148,49 @@ Mat3 rpy_rotation(const Vec3& rpy) {
       .toRotationMatrix();
 }
 
+std::vector<std::string> names(const MapReader& r, const YAML::Node& parent, const char* key,
+                               const std::string& what) {
+  const YAML::Node n = parent[key];
+  if (!n) r.fail(parent, fmt::format("{}: missing '{}'", what, key));
+  if (!n.IsSequence() || n.size() == 0)
+    r.fail(n, fmt::format("{}: '{}' must be a non-empty list of links", what, key));
+  std::vector<std::string> out;
+  for (const auto& item : n) {
+    if (!item.IsScalar()) r.fail(item, fmt::format("{}: '{}' must list link names", what, key));
+    out.push_back(item.as<std::string>());
+  }
+  return out;
+}
+
+// clearance: {margin, smoothing, max_angle, rules: [{joint, direction, links, obstacles}]}
+void read_clearance(const MapReader& r, const YAML::Node& c, ClearanceConfig& out) {
+  r.require_map(c, "clearance");
+  r.check_keys(c, {"margin", "smoothing", "max_angle", "rules"}, "clearance");
+  if (c["margin"]) out.margin = r.number(c["margin"], "clearance margin");
+  if (c["smoothing"]) out.smoothing = r.number(c["smoothing"], "clearance smoothing");
+  if (c["max_angle"]) out.max_angle = r.number(c["max_angle"], "clearance max_angle");
+  if (!(out.smoothing >= 0)) r.fail(c["smoothing"], "clearance smoothing must be >= 0 (s)");
+  if (!(out.max_angle > 0)) r.fail(c["max_angle"], "clearance max_angle must be > 0 (rad)");
+  const YAML::Node rules = c["rules"];
+  if (!rules || !rules.IsSequence()) r.fail(c, "clearance: 'rules' must be a list");
+  for (const auto& n : rules) {
+    r.require_map(n, "a clearance rule");
+    r.check_keys(n, {"joint", "direction", "links", "obstacles"}, "a clearance rule");
+    ClearanceRule rule;
+    rule.line = r.line(n);
+    rule.joint = r.text(n, "joint", "a clearance rule", true);
+    const std::string what = fmt::format("clearance rule '{}'", rule.joint);
+    if (n["direction"]) {
+      rule.direction = r.number(n["direction"], what + " direction");
+      if (rule.direction != 1.0 && rule.direction != -1.0)
+        r.fail(n["direction"], what + ": direction must be 1 or -1");
+    }
+    rule.links = names(r, n, "links", what);
+    rule.obstacles = names(r, n, "obstacles", what);
+    out.rules.push_back(rule);
+  }
+}
+
 }  // namespace
 
 RetargetMap RetargetMap::from_yaml_file(const std::string& path) {
@@ -173,7 +216,7 @@ RetargetMap RetargetMap::from_yaml_string(const std::string& yaml, const std::st
     r.require_map(doc, "the retargeting map");
     r.check_keys(doc,
                  {"name", "description", "bvh", "root", "bones", "scale_reference", "root_scale",
-                  "floor", "sole_points", "align_start", "rest_root", "limits"},
+                  "floor", "sole_points", "align_start", "rest_root", "limits", "clearance"},
                  "the retargeting map");
     const YAML::Node bvh = doc["bvh"];
     if (!bvh) r.fail(doc, "missing 'bvh' (units and axes of the BVH files)");
@@ -272,6 +315,7 @@ RetargetMap RetargetMap::from_yaml_string(const std::string& yaml, const std::st
         map.limits[joint] = {lo, hi};
       }
     }
+    if (const YAML::Node c = doc["clearance"]) read_clearance(r, c, map.clearance);
   } catch (const YAML::Exception& e) {
     throw RetargetError(fmt::format("{}:{}: {}", source, e.mark.line + 1, e.msg));
   }

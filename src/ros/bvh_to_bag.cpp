@@ -28,13 +28,21 @@ KinematicTree target_body(const std::string& urdf) {
   return KinematicTree::from_urdf_file(ResourceResolver("").resolve(urdf));
 }
 
+// The target body with its link meshes, for the map's clearance rules. The built-in mannequin's
+// meshes are the bundled data/mannequin/ files (written from the same code).
+BodyModel target_meshes(const std::string& urdf) {
+  const std::string path =
+      urdf.empty() ? "package://hood_cloth/data/mannequin/mannequin.urdf" : urdf;
+  return BodyModel::from_urdf_file(ResourceResolver("").resolve(path));
+}
+
 }  // namespace
 
 BvhToBagResult bvh_to_bag(const std::string& bvh_path, const std::string& bag_path,
                           const BvhToBagOptions& options) {
   const BvhClip clip = read_bvh(bvh_path);
   const RetargetMap map = RetargetMap::from_yaml_file(ResourceResolver("").resolve(options.map));
-  BvhToBagResult result{JointMotion{}, RetargetStats{}, target_body(options.urdf)};
+  BvhToBagResult result{JointMotion{}, RetargetStats{}, target_body(options.urdf), {}};
   const Retargeter retargeter(clip, result.body, map);
   RetargetProgress progress;
   // A progress line where someone watches (not in logs).
@@ -48,6 +56,9 @@ BvhToBagResult bvh_to_bag(const std::string& bvh_path, const std::string& bag_pa
     };
   }
   result.motion = retargeter.retarget(clip, options.retarget, &result.stats, progress);
+  if (!map.clearance.rules.empty()) {
+    result.clearance = keep_links_clear(target_meshes(options.urdf), map.clearance, result.motion);
+  }
   write_joint_motion_bag(bag_path, result.motion, options.joint_topic, options.world_frame,
                          result.body.links().front().name);
   return result;
@@ -76,6 +87,13 @@ std::string describe_bvh_to_bag(const BvhToBagResult& r) {
                        s.bone_max_direction_misfit[b] * kDegree);
   }
   out += "\n";
+  for (const ClearanceStats& c : r.clearance) {
+    out += fmt::format(
+        "clearance {}: {} frames turned, by up to {:.1f} degrees; least clearance {:+.1f} mm "
+        "-> {:+.1f} mm\n",
+        c.joint, c.frames_corrected, c.max_correction * kDegree, 1e3 * c.min_clearance_before,
+        1e3 * c.min_clearance_after);
+  }
   std::string limits, fast;
   for (size_t j = 0; j < r.body.joints().size(); ++j) {
     const BodyJoint& joint = r.body.joints()[j];

@@ -38,7 +38,8 @@
 // lead-in (RetargetOptions::lead_in, 1 s by default) eases from the rest pose (q = 0, the map's
 // rest_root) to the first frame with a smootherstep, zero velocity and acceleration at both
 // ends, because simulations start with the garments at rest on the rest pose. Retargeting is
-// kinematic: no foot-skate cleanup, no body self-collision avoidance.
+// kinematic: no foot-skate cleanup; body self-contact is removed afterwards where the map's
+// `clearance` asks for it (keep_links_clear(), clearance.h), with the body's meshes.
 #pragma once
 
 #include <functional>
@@ -51,6 +52,7 @@
 #include "hood_cloth/body/motion.h"
 #include "hood_cloth/core/types.h"
 #include "hood_cloth/mocap/bvh.h"
+#include "hood_cloth/mocap/clearance.h"
 #include "hood_cloth/mocap/kinematic_tree.h"
 
 namespace hood_cloth {
@@ -111,6 +113,9 @@ struct RetargetMap {
   /// Narrower joint ranges for retargeting (rad or m), intersected with the URDF limits: e.g.
   /// to keep the arms clear of a wider body than the captured one.
   std::map<std::string, std::pair<double, double>> limits;
+  /// Body self-contact to remove after retargeting (the map's `clearance`; see clearance.h).
+  /// Retargeter::retarget() does not apply it (it has no meshes): keep_links_clear() does.
+  ClearanceConfig clearance;
 
   /// Parses a map file. Throws RetargetError naming the file and line on YAML errors, missing
   /// or mistyped keys, unknown axes or an improper axis permutation.

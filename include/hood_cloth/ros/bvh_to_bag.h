@@ -27,9 +27,12 @@ struct BvhToBagResult {
   JointMotion motion;  ///< as written to the bag
   RetargetStats stats;
   KinematicTree body;  ///< the target body (for joint names and limits)
+  /// Per clearance rule of the map (none without rules): what keep_links_clear() changed.
+  std::vector<ClearanceStats> clearance;
 };
 
-/// Reads `bvh_path`, retargets it and writes `bag_path` (folders created). Throws BvhError,
+/// Reads `bvh_path`, retargets it, applies the map's clearance rules (with the target body's
+/// meshes) and writes `bag_path` (folders created). Throws BvhError,
 /// RetargetError, UrdfError, ResourceError or BagError naming the file and the reason.
 BvhToBagResult bvh_to_bag(const std::string& bvh_path, const std::string& bag_path,
                           const BvhToBagOptions& options);
