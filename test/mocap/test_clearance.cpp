@@ -65,9 +65,9 @@ TEST(Clearance, SignedDistanceOfTheArmToTheTorso) {
   // Turned in by 0.3 rad: the arm's inner bottom corner (y = 0.17 - 0.4 sin 0.3, z = 0.25 - 0.4
   // cos 0.3 - ...) is well inside the torso's side at y = 0.15.
   EXPECT_LT(clearance_at(body, -0.3), -0.05);
-  EXPECT_THROW(link_clearance(body, {"leg"}, {"torso"}, Eigen::VectorXd::Zero(1),
-                              Isometry::Identity()),
-               Error);
+  EXPECT_THROW(
+      link_clearance(body, {"leg"}, {"torso"}, Eigen::VectorXd::Zero(1), Isometry::Identity()),
+      Error);
 }
 
 TEST(Clearance, TurnsTheArmOutOnlyWhereItIsTooCloseAndSmoothly) {
@@ -167,8 +167,7 @@ TEST(Clearance, ReadFromTheRetargetingMap) {
   EXPECT_EQ(map.clearance.rules[0].line, 8);
   try {
     RetargetMap::from_yaml_string(
-        head + "clearance:\n  rules:\n    - {joint: a, links: [b], obstacle: [c]}\n",
-        "test.yaml");
+        head + "clearance:\n  rules:\n    - {joint: a, links: [b], obstacle: [c]}\n", "test.yaml");
     ADD_FAILURE() << "a misspelt key was accepted";
   } catch (const RetargetError& e) {
     EXPECT_NE(std::string(e.what()).find("test.yaml:6: a clearance rule: unknown key 'obstacle'"),
