@@ -6,8 +6,10 @@
 # runtime preloaded so that it can load our instrumented nodelet), except cloth_node_hz: a
 # publishing-rate check, which the instrumentation's 2-3x slowdown fails by design (the normal
 # run keeps it). The rostests run one at a time: their clients wait seconds for answers, which
-# an instrumented node on a loaded 2-core machine can miss. Debian's libtorch is not
-# instrumented: test_train checks our code around it.
+# an instrumented node on a loaded 2-core machine can miss. Also left to the normal run: the
+# engine's 100-frame parity rollout against libtorch (the code of the one-step parity test, which
+# runs here, 100 times over: half an hour instrumented). Debian's libtorch is not instrumented:
+# test_train checks our code around it.
 # Extra arguments go to ctest. Runs after install_deps.sh (scripts/run_tests.sh calls it last).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -24,6 +26,7 @@ cd "${HOOD_WS}/build"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:halt_on_error=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=${HOOD_REPO}/fuzz/lsan.supp:print_suppressions=0}
+export GTEST_FILTER=${GTEST_FILTER:--EngineParity.RolloutOf100FramesMatchesLibtorchAtEveryFrame}
 export HOOD_NODELET_LAUNCH_PREFIX="env LD_PRELOAD=$(g++ -print-file-name=libasan.so)"
 ctest --output-on-failure -j"${HOOD_TEST_JOBS:-2}" -R "_gtest_" "$@"
 ctest --output-on-failure -j1 -R "_rostest_" -E "cloth_node_hz" "$@"
