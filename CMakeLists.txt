@@ -31,6 +31,12 @@ find_library(CHOLMOD_LIBRARY cholmod REQUIRED)  # libsuitesparse-dev: supernodal
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); only hood_cloth_train links it
+# The peers of issue 7 (only hood_cloth_peers links them): Bullet 3.24 (libbullet-dev, through
+# its pkg-config file bullet.pc: float build, soft bodies) and MuJoCo 2.2.2 (libmujoco-dev, its
+# CMake package mujoco::mujoco).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(mujoco REQUIRED)
 
 add_message_files(FILES GarmentMesh.msg BodyMesh.msg TrainProgress.msg)
 add_service_files(FILES AttachPins.srv DetachPins.srv Reset.srv SetMaterial.srv)
@@ -102,6 +108,9 @@ endif()
 # ---- training: the libtorch network, the physics loss, the trainer (links core + libtorch) ----
 hood_concern_library(train DEPS hood_cloth_core ${TORCH_LIBRARIES})
 
+# ---- peers: Bullet's and MuJoCo's cloth on the project's scenes, against Newton (issue 7) ----
+hood_concern_library(peers DEPS hood_cloth_ros hood_cloth_core PkgConfig::BULLET mujoco::mujoco)
+
 # ---- executables: a few lines each around the libraries ----
 function(hood_executable name source)
   add_executable(${name} ${source})
@@ -113,6 +122,8 @@ foreach(src ${tool_sources})
   get_filename_component(tool ${src} NAME_WE)
   if(tool MATCHES "^hood_(train|eval)")
     hood_executable(${tool} ${src} hood_cloth_train hood_cloth_ros hood_cloth_core)
+  elseif(tool STREQUAL "hood_peers")
+    hood_executable(${tool} ${src} hood_cloth_peers hood_cloth_ros hood_cloth_core)
   else()
     hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
   endif()
@@ -174,6 +185,8 @@ if(CATKIN_ENABLE_TESTING)
       elseif(concern STREQUAL "tools")
         target_link_libraries(test_${concern} hood_cloth_ros hood_cloth_core)
         add_dependencies(test_${concern} hood_sim)  # the tests run the real executables
+      elseif(concern STREQUAL "peers")
+        target_link_libraries(test_${concern} hood_cloth_peers hood_cloth_core)
       elseif(concern STREQUAL "train")
         target_link_libraries(test_${concern} hood_cloth_train hood_cloth_core)
         add_dependencies(test_${concern} hood_train)  # test_distributed runs it

@@ -31,6 +31,9 @@ packages=(
   libtorch-dev libopenblas0-pthread libgloo-dev
   # the Newton reference's sparse Cholesky (CHOLMOD), benchmarks
   libsuitesparse-dev libbenchmark-dev
+  # the peers of issue 7 (hood_peers): Bullet's soft bodies and MuJoCo (its CMake config needs
+  # qhull and the GL headers)
+  libbullet-dev libmujoco-dev libqhull-dev libgl-dev libopengl-dev
 )
 
 if [ "${HOOD_SKIP_APT:-0}" = 1 ]; then exit 0; fi

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hood_cloth/ros/bag_io.h"
+#include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/sim/simulator.h"
 
 namespace hood_cloth {
@@ -71,46 +72,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   const SceneModel model = SceneModel::build(config);
   const bool network = config.solver == "network";
 
-  // The body motion: joint states (URDF) or the scene's mesh sequence timing.
-  JointMotion motion;
-  const std::string motion_path = options.motion.empty() ? config.body.motion : options.motion;
-  if (model.body) {
-    if (motion_path.empty())
-      throw SceneError(fmt::format("{}: body.motion: no motion bag given", config.path));
-    std::vector<std::string> joint_order;
-    for (const auto& j : model.body->joints()) joint_order.push_back(j.name);
-    motion = read_joint_motion_bag(
-        motion_path, config.body.joint_states_topic, joint_order, config.body.world_frame,
-        config.body.root_frame.empty() ? model.body->root_link() : config.body.root_frame,
-        config.body.rest_root);
-  }
-  FrameMotion frames_motion;
-  const std::string frames_path =
-      options.frames_motion.empty() ? config.frames_motion : options.frames_motion;
-  std::vector<std::string> external_names;
-  for (const auto& f : config.frames) external_names.push_back(f.name);
-  if (!frames_path.empty() && !external_names.empty()) {
-    frames_motion = read_frame_motion_bag(frames_path, config.body.world_frame, external_names);
-  }
-
-  if (!model.body) {
-    // No joint motion: the input frames are the mesh sequence's, else the frames bag's.
-    motion.name = model.body_sequence ? "mesh_sequence" : frames_motion.name;
-    const std::vector<double> times =
-        model.body_sequence ? model.body_sequence->times : frames_motion.times;
-    if (times.empty()) {
-      throw SceneError(
-          fmt::format("{}: nothing drives the scene (no body motion, mesh sequence "
-                      "or frames_motion)",
-                      config.path));
-    }
-    motion.start_stamp = model.body_sequence ? 0.0 : frames_motion.start_stamp;
-    for (double t : times) {
-      motion.times.push_back(t - times.front());
-      motion.positions.emplace_back();
-      motion.root_poses.push_back(Isometry::Identity());
-    }
-  }
+  // What drives the scene: the body motion, the frames' /tf, or the mesh sequence's timing.
+  SceneMotion inputs(model, options.motion, options.frames_motion);
+  const JointMotion& motion = inputs.motion();
+  const std::string& motion_path = inputs.motion_path();
   int total = motion.num_frames();
   if (options.max_frames > 0) total = std::min(total, options.max_frames);
 
@@ -121,26 +86,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   std::vector<GarmentStats> stats(model.garments.size());
   GarmentBagWriter writer(options.output, config.body.world_frame);
 
-  // The body and frames at motion time t (s from the first input frame).
   BodyFrame next;
-  std::vector<Isometry> external(external_names.size());
-  Eigen::VectorXd q;
-  Isometry root;
-  auto body_at = [&](double t, BodyFrame& out) {
-    for (size_t f = 0; f < external.size(); ++f) {
-      external[f] = frames_motion.num_frames() > 0
-                        ? sample_frame(frames_motion, static_cast<int>(f),
-                                       t + motion.start_stamp - frames_motion.start_stamp)
-                        : config.frames[f].rest_pose;
-    }
-    if (model.body) {
-      sample_motion(motion, t, q, root);
-      pose_body_frame(model, q, root, external, t, out);
-    } else {
-      pose_body_frame(model, Eigen::VectorXd(), Isometry::Identity(), external, t, out);
-      if (model.body_sequence) model.body_sequence->sample(t, out.body);
-    }
-  };
+  const auto body_at = [&](double t, BodyFrame& out) { inputs.body_at(t, out); };
 
   // Steps are taken at the scene's dt; each input frame is answered with the state at its own
   // time, interpolated between the two steps around it when the rates differ.

@@ -441,4 +441,15 @@ double max_penetration(const Points& x, const TriangleBVH& body_bvh, double sear
   return deepest;
 }
 
+int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
+  int inside = 0;
+  for (Eigen::Index v = 0; v < x.rows(); ++v) {
+    const Vec3 p = x.row(v).transpose();
+    const NearestFace nf = body_bvh.nearest(p, search_radius);
+    if (nf.face < 0) continue;
+    if (face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point) < 0) ++inside;
+  }
+  return inside;
+}
+
 }  // namespace hood_cloth

@@ -51,19 +51,6 @@ std::pair<double, int> squared_distance(const Points& a, const Points& b, const 
   return {sum, n};
 }
 
-// Vertices of x (at the body's current frame) with negative signed distance to the nearest body
-// face within `radius`.
-int inside_count(const Points& x, const TriangleBVH& bvh, double radius) {
-  int inside = 0;
-  for (Eigen::Index v = 0; v < x.rows(); ++v) {
-    const Vec3 p = x.row(v).transpose();
-    const NearestFace nf = bvh.nearest(p, radius);
-    if (nf.face < 0) continue;
-    if (face_normal(bvh.vertices(), bvh.faces(), nf.face).dot(p - nf.point) < 0) ++inside;
-  }
-  return inside;
-}
-
 using Method = std::function<Points(Sequence&)>;
 
 }  // namespace
@@ -136,7 +123,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         for (int k = 0; k < frames; ++k) {
           ref.prepare_step();
           inside +=
-              inside_count(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
+              count_inside(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
           vertex_frames += static_cast<double>(ref.x_curr().rows());
           Points x = coast(ref);
           newton.solve(ref.potential(), ref.step_inputs(), x);
@@ -227,7 +214,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           } catch (const PhysicsError&) {
             break;  // non-finite state
           }
-          in += inside_count(seq.x_curr(), seq.body_bvh(), config.physics.contact_search_radius);
+          in += count_inside(seq.x_curr(), seq.body_bvh(), config.physics.contact_search_radius);
           vf += static_cast<double>(seq.x_curr().rows());
           const Points x = method(seq);
           if (!x.allFinite()) break;

@@ -183,5 +183,8 @@ class Simulator {
 double max_edge_strain(const ClothModel& cloth, const Points& x);
 /// Deepest penetration (m, >= 0) of garment vertices into the body, via nearest face normals.
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
+/// Garment vertices inside the body: negative signed distance to the nearest body face within
+/// `search_radius` (m), by that face's normal (as max_penetration()).
+int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius);
 
 }  // namespace hood_cloth
