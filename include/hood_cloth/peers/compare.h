@@ -1,0 +1,86 @@
+// hood_peers: the peers (Bullet, MuJoCo) against the project's converged Newton rollout from the
+// same start on the same scene and body motion: run time per frame, distance to Newton, edge
+// strain, penetration of the body, non-finite frames.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "hood_cloth/peers/peer.h"
+#include "hood_cloth/sim/simulator.h"
+
+namespace hood_cloth::peers {
+
+struct CompareOptions {
+  int frames = 90;                             ///< steps (body frames) per method
+  std::vector<int> compare_frames{1, 10, 30};  ///< RMS to Newton after these frames (and the end)
+  std::vector<std::string> methods{"newton", "bullet", "mujoco"};
+  BulletOptions bullet;
+  MujocoOptions mujoco;
+  std::ostream* log = nullptr;  ///< progress, when given
+  /// When not empty: writes each method's last frame there as GARMENT_METHOD.obj.
+  std::string dump_dir;
+};
+
+/// One method on one case.
+struct MethodResult {
+  std::string method;
+  bool applicable = true;
+  std::string note;      ///< the peer's setup(), or why it does not apply
+  int frames = 0;        ///< frames stepped
+  double median_ms = 0;  ///< median wall time of one frame (all its substeps), ms
+  /// RMS over the free (unpinned) vertices of the distance to the Newton rollout, mm, after each
+  /// compare frame and at the end (the last entry); NaN where not finite.
+  std::vector<double> rms_mm;
+  double max_edge_strain = 0;  ///< max over frames and mesh edges of |l / l_rest - 1|
+  double max_penetration = 0;  ///< m, deepest vertex inside the body over the frames
+  double inside_share = 0;     ///< vertex-frames inside the body / vertex-frames
+  int nan_frames = 0;          ///< frames with a non-finite vertex
+};
+
+/// One garment on one motion.
+struct CaseResult {
+  std::string name, scene, garment, motion;
+  int vertices = 0;
+  bool has_body = false;
+  double dt = 0;
+  int frames = 0;
+  std::vector<int> compare_frames;  ///< the frames of MethodResult::rms_mm but its last (the end)
+  std::vector<MethodResult> methods;
+};
+
+/// Runs every method of options.methods on garment `garment` of `model` (built with the Newton
+/// solver) over `frames` (frames[0] the start: the rest frame; frames[k] the body at step k;
+/// options.frames steps, or fewer when fewer frames are given). Newton is the Simulator's step
+/// (the model's own solver settings); the peers are built with peer_scene(). A peer that cannot
+/// take the garment (PeerError) is reported as not applicable with the reason.
+CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
+                        const CompareOptions& options);
+
+/// Results as JSON (NaN as null), with `meta` (command, machine) under "run".
+std::string compare_json(const std::vector<CaseResult>& cases, const std::string& command,
+                         const std::string& machine);
+/// One row per case and method.
+std::string compare_csv(const std::vector<CaseResult>& cases);
+/// A plain-text table.
+std::string compare_table(const std::vector<CaseResult>& cases);
+
+/// The hood_peers command.
+struct PeersCommandOptions {
+  /// Cases: "SCENE.yaml" (its own motion) or "SCENE.yaml:MOTION.bag".
+  std::vector<std::string> cases;
+  int frames = 90;
+  std::vector<std::string> methods{"newton", "bullet", "mujoco"};
+  std::string output;   ///< prefix: writes OUTPUT.json, OUTPUT.csv, OUTPUT.txt ("" = none)
+  std::string command;  ///< recorded in the JSON
+  std::string machine;  ///< recorded in the JSON
+  int bullet_substeps = 8;
+  int mujoco_substeps = 17;
+  std::string mujoco_solver = "CG";
+  std::string dump_dir;  ///< each case's and method's last frame as OBJ ("" = none)
+};
+/// Runs the cases, prints the table, writes the files. Returns 0. Throws Error on bad input.
+int run_peers_command(const PeersCommandOptions& options);
+
+}  // namespace hood_cloth::peers

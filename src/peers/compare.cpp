@@ -1,0 +1,367 @@
+#include "hood_cloth/peers/compare.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "hood_cloth/mesh/mesh.h"
+#include "hood_cloth/ros/scene_motion.h"
+
+namespace hood_cloth::peers {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using Clock = std::chrono::steady_clock;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// RMS over the free vertices of |a - b|, mm.
+double rms_mm(const Points& a, const Points& b, const ClothModel& cloth) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index v = 0; v < a.rows(); ++v) {
+    if (cloth.is_pinned(static_cast<int>(v))) continue;
+    sum += (a.row(v) - b.row(v)).squaredNorm();
+    ++n;
+  }
+  return n > 0 ? 1e3 * std::sqrt(sum / n) : kNaN;
+}
+
+// Per-frame measures of one method's rollout, against the body and the Newton rollout.
+class Tally {
+ public:
+  Tally(const SceneModel& model, int garment, const std::vector<TriangleBVH>* bvh,
+        const std::vector<Points>* reference, const std::vector<int>& compare_frames, int frames)
+      : model_(model),
+        cloth_(model.garments[static_cast<size_t>(garment)].cloth),
+        bvh_(bvh),
+        reference_(reference),
+        compare_frames_(compare_frames),
+        frames_(frames) {}
+
+  void add(MethodResult& r, int k, const Points& x, double ms) {
+    r.frames = k;
+    ms_.push_back(ms);
+    if (!x.allFinite()) {
+      ++r.nan_frames;
+    } else {
+      r.max_edge_strain = std::max(r.max_edge_strain, max_edge_strain(cloth_, x));
+      if (!bvh_->empty()) {
+        const TriangleBVH& b = (*bvh_)[static_cast<size_t>(k)];
+        const double radius = model_.config.physics.contact_search_radius;
+        r.max_penetration = std::max(r.max_penetration, max_penetration(x, b, radius));
+        inside_ += count_inside(x, b, radius);
+      }
+    }
+    vertex_frames_ += static_cast<double>(x.rows());
+    for (size_t i = 0; i < compare_frames_.size(); ++i) {
+      if (compare_frames_[i] == k && reference_ != nullptr) {
+        r.rms_mm[i] = rms_mm(x, (*reference_)[static_cast<size_t>(k)], cloth_);
+      }
+    }
+    if (k == frames_ && reference_ != nullptr) {
+      r.rms_mm.back() = rms_mm(x, (*reference_)[static_cast<size_t>(k)], cloth_);
+    }
+  }
+  void finish(MethodResult& r) const {
+    r.median_ms = median(ms_);
+    r.inside_share = vertex_frames_ > 0 ? inside_ / vertex_frames_ : 0;
+    if (bvh_->empty()) r.max_penetration = r.inside_share = kNaN;  // no body
+  }
+
+ private:
+  const SceneModel& model_;
+  const ClothModel& cloth_;
+  const std::vector<TriangleBVH>* bvh_;
+  const std::vector<Points>* reference_;
+  std::vector<int> compare_frames_;
+  int frames_;
+  std::vector<double> ms_;
+  double inside_ = 0, vertex_frames_ = 0;
+};
+
+void dump(const CompareOptions& o, const ClothModel& cloth, const std::string& garment,
+          const std::string& method, const Points& x) {
+  if (o.dump_dir.empty()) return;
+  std::filesystem::create_directories(o.dump_dir);
+  save_mesh(TriMesh{x, cloth.faces}, o.dump_dir + "/" + garment + "_" + method + ".obj");
+}
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+std::string fixed(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
+}
+
+}  // namespace
+
+CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
+                        const CompareOptions& options) {
+  if (garment < 0 || garment >= static_cast<int>(model.garments.size())) {
+    throw Error(fmt::format("compare_case: garment index {} out of range ({} garments)", garment,
+                            model.garments.size()));
+  }
+  if (frames.size() < 2) throw Error("compare_case: needs the start frame and at least one more");
+  if (model.config.solver != "newton") {
+    throw Error(fmt::format("compare_case: {}: the reference needs solver.type newton (got {})",
+                            model.config.path, model.config.solver));
+  }
+  const auto g = static_cast<size_t>(garment);
+  const int n = std::min(options.frames, static_cast<int>(frames.size()) - 1);
+  CaseResult c;
+  c.scene = model.config.path;
+  c.garment = model.garments[g].name;
+  c.vertices = model.garments[g].cloth.num_vertices();
+  c.dt = model.config.dt;
+  c.frames = n;
+  c.has_body = model.body_faces.rows() > 0 && frames[0].body.rows() > 0;
+  for (const int f : options.compare_frames) {
+    if (f >= 1 && f < n) c.compare_frames.push_back(f);
+  }
+  const auto say = [&](const std::string& s) {
+    if (options.log != nullptr) *options.log << "[hood_peers] " << s << std::endl;
+  };
+  std::vector<TriangleBVH> bvh;
+  if (c.has_body) {
+    for (int k = 0; k <= n; ++k) {
+      bvh.emplace_back(frames[static_cast<size_t>(k)].body, model.body_faces);
+    }
+  }
+  const auto fresh = [&](const std::string& method) {
+    MethodResult r;
+    r.method = method;
+    r.rms_mm.assign(c.compare_frames.size() + 1, kNaN);
+    return r;
+  };
+
+  // The Newton reference: the Simulator's converged implicit steps.
+  std::vector<Points> reference;
+  {
+    MethodResult r = fresh("newton");
+    say(fmt::format("{}: newton, {} frames", c.garment, n));
+    Simulator sim(model);
+    SceneState state;
+    sim.reset(state);
+    reference.push_back(state.x_curr[g]);
+    Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
+    int unconverged = 0;
+    for (int k = 1; k <= n; ++k) {
+      const auto t0 = Clock::now();
+      sim.step(state, frames[static_cast<size_t>(k)]);
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      reference.push_back(state.x_curr[g]);
+      unconverged += state.last_reports[g].newton.converged ? 0 : 1;
+      tally.add(r, k, state.x_curr[g], ms);
+    }
+    tally.finish(r);
+    dump(options, model.garments[g].cloth, c.garment, "newton", state.x_curr[g]);
+    r.note = fmt::format(
+        "hood_cloth NewtonSolver (CHOLMOD), max {} iterations, relative "
+        "tolerance {:.3g}; {} of {} steps unconverged",
+        model.config.newton.max_iterations, model.config.newton.relative_tolerance, unconverged, n);
+    if (std::find(options.methods.begin(), options.methods.end(), "newton") !=
+        options.methods.end()) {
+      c.methods.push_back(r);
+    }
+  }
+
+  for (const std::string& method : options.methods) {
+    if (method == "newton") continue;
+    MethodResult r = fresh(method);
+    std::unique_ptr<Peer> peer;
+    try {
+      const PeerScene scene = peer_scene(model, garment);
+      if (method == "bullet") {
+        peer = make_bullet_peer(scene, options.bullet);
+      } else if (method == "mujoco") {
+        peer = make_mujoco_peer(scene, options.mujoco);
+      } else {
+        throw Error(
+            fmt::format("hood_peers: unknown method '{}' (newton, bullet, mujoco)", method));
+      }
+    } catch (const PeerError& e) {
+      r.applicable = false;
+      r.note = e.what();
+      say(fmt::format("{}: {} not applicable: {}", c.garment, method, e.what()));
+      c.methods.push_back(r);
+      continue;
+    }
+    r.note = peer->setup();
+    say(fmt::format("{}: {}, {} frames: {}", c.garment, method, n, r.note));
+    Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
+    for (int k = 1; k <= n; ++k) {
+      const auto t0 = Clock::now();
+      const Points& x = peer->step(frames[static_cast<size_t>(k)].frames);
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      tally.add(r, k, x, ms);
+    }
+    tally.finish(r);
+    dump(options, model.garments[g].cloth, c.garment, method, peer->positions());
+    c.methods.push_back(r);
+  }
+  return c;
+}
+
+std::string compare_json(const std::vector<CaseResult>& cases, const std::string& command,
+                         const std::string& machine) {
+  nlohmann::json out;
+  out["run"] = {{"command", command}, {"machine", machine}};
+  out["cases"] = nlohmann::json::array();
+  for (const CaseResult& c : cases) {
+    nlohmann::json jc = {
+        {"name", c.name},     {"scene", c.scene},       {"garment", c.garment},
+        {"motion", c.motion}, {"vertices", c.vertices}, {"has_body", c.has_body},
+        {"dt", c.dt},         {"frames", c.frames},     {"compare_frames", c.compare_frames}};
+    jc["methods"] = nlohmann::json::array();
+    for (const MethodResult& r : c.methods) {
+      nlohmann::json jr = {{"method", r.method}, {"applicable", r.applicable}, {"note", r.note}};
+      if (r.applicable) {
+        nlohmann::json rms = nlohmann::json::object();
+        for (size_t i = 0; i < c.compare_frames.size(); ++i) {
+          rms[fmt::format("frame_{}", c.compare_frames[i])] = number(r.rms_mm[i]);
+        }
+        rms["end"] = number(r.rms_mm.back());
+        jr.update({{"frames", r.frames},
+                   {"median_ms_per_frame", number(r.median_ms)},
+                   {"rms_to_newton_mm", rms},
+                   {"max_edge_strain", number(r.max_edge_strain)},
+                   {"max_penetration_m", number(r.max_penetration)},
+                   {"inside_share", number(r.inside_share)},
+                   {"nan_frames", r.nan_frames}});
+      }
+      jc["methods"].push_back(jr);
+    }
+    out["cases"].push_back(jc);
+  }
+  return out.dump(2) + "\n";
+}
+
+std::string compare_csv(const std::vector<CaseResult>& cases) {
+  std::string s =
+      "case,garment,motion,vertices,method,applicable,frames,median_ms_per_frame,rms_mm_1,"
+      "rms_mm_10,rms_mm_30,rms_mm_end,max_edge_strain,max_penetration_mm,inside_share,"
+      "nan_frames\n";
+  const auto csv = [](double v, int digits) {
+    return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string();
+  };
+  for (const CaseResult& c : cases) {
+    for (const MethodResult& r : c.methods) {
+      s += fmt::format("{},{},{},{},{},{}", c.name, c.garment, c.motion, c.vertices, r.method,
+                       r.applicable ? 1 : 0);
+      if (!r.applicable) {
+        s += ",,,,,,,,,,\n";
+        continue;
+      }
+      s += fmt::format(",{},{}", r.frames, csv(r.median_ms, 3));
+      for (const int f : {1, 10, 30}) {
+        const auto it = std::find(c.compare_frames.begin(), c.compare_frames.end(), f);
+        s += "," + (it == c.compare_frames.end()
+                        ? std::string()
+                        : csv(r.rms_mm[static_cast<size_t>(it - c.compare_frames.begin())], 3));
+      }
+      s += fmt::format(",{},{},{},{},{}\n", csv(r.rms_mm.back(), 3), csv(r.max_edge_strain, 5),
+                       csv(1e3 * r.max_penetration, 3), csv(r.inside_share, 5), r.nan_frames);
+    }
+  }
+  return s;
+}
+
+std::string compare_table(const std::vector<CaseResult>& cases) {
+  std::string s;
+  for (const CaseResult& c : cases) {
+    s += fmt::format("{} ({} vertices, {} frames of {:.4g} s, motion {}{})\n", c.name, c.vertices,
+                     c.frames, c.dt, c.motion, c.has_body ? "" : ", no body");
+    std::string head = fmt::format("  {:<8} {:>9}", "method", "ms/frame");
+    for (const int f : c.compare_frames) head += fmt::format(" {:>9}", fmt::format("rms@{}", f));
+    head += fmt::format(" {:>9} {:>8} {:>8} {:>7} {:>4}\n", fmt::format("rms@{}", c.frames),
+                        "strain", "pen mm", "inside", "NaN");
+    s += head;
+    for (const MethodResult& r : c.methods) {
+      if (!r.applicable) {
+        s += fmt::format("  {:<8} not applicable\n", r.method);
+        continue;
+      }
+      std::string line = fmt::format("  {:<8} {:>9}", r.method, fixed(r.median_ms, 1));
+      for (size_t i = 0; i < c.compare_frames.size(); ++i) {
+        line += fmt::format(" {:>9}", fixed(r.rms_mm[i], 1));
+      }
+      line += fmt::format(" {:>9} {:>7}% {:>8} {:>6}% {:>4}\n", fixed(r.rms_mm.back(), 1),
+                          fixed(100 * r.max_edge_strain, 1), fixed(1e3 * r.max_penetration, 1),
+                          fixed(100 * r.inside_share, 2), r.nan_frames);
+      s += line;
+    }
+    s += "\n";
+  }
+  s += "rms@k: RMS distance (mm) of the free vertices to the Newton rollout after k frames;\n"
+       "strain: max |l/l_rest - 1| over edges and frames; pen: deepest vertex in the body;\n"
+       "inside: share of vertex-frames inside the body; NaN: frames with non-finite vertices.\n";
+  return s;
+}
+
+int run_peers_command(const PeersCommandOptions& options) {
+  if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
+  CompareOptions co;
+  co.frames = options.frames;
+  co.methods = options.methods;
+  co.bullet.substeps = options.bullet_substeps;
+  co.mujoco.substeps = options.mujoco_substeps;
+  co.mujoco.solver = options.mujoco_solver;
+  co.dump_dir = options.dump_dir;
+  co.log = &std::cerr;
+  std::vector<CaseResult> results;
+  for (const std::string& spec : options.cases) {
+    // SCENE.yaml[:MOTION.bag]
+    const size_t colon = spec.find(".yaml:");
+    const std::string scene_path = colon == std::string::npos ? spec : spec.substr(0, colon + 5);
+    const std::string motion = colon == std::string::npos ? "" : spec.substr(colon + 6);
+    SceneConfig config = SceneConfig::load(scene_path);
+    config.solver = "newton";
+    config.rest.enabled = false;  // the reference steps every frame
+    const SceneModel model = SceneModel::build(config);
+    SceneMotion inputs(model, motion);
+    const int available = inputs.motion().num_frames();
+    const int n = std::min(options.frames, std::max(1, available - 1));
+    std::vector<BodyFrame> frames(static_cast<size_t>(n + 1));
+    frames[0] = rest_frame(model);
+    for (int k = 1; k <= n; ++k) {
+      inputs.body_at(k * config.dt, frames[static_cast<size_t>(k)]);
+    }
+    for (size_t g = 0; g < model.garments.size(); ++g) {
+      CaseResult c = compare_case(model, static_cast<int>(g), frames, co);
+      c.motion = inputs.motion().name;
+      c.name = config.name + (motion.empty() ? "" : "@" + inputs.motion().name);
+      if (model.garments.size() > 1) c.name += "/" + c.garment;
+      results.push_back(std::move(c));
+    }
+  }
+  const std::string table = compare_table(results);
+  std::cout << table;
+  if (!options.output.empty()) {
+    const std::filesystem::path prefix(options.output);
+    if (prefix.has_parent_path()) std::filesystem::create_directories(prefix.parent_path());
+    const auto write = [&](const std::string& ext, const std::string& text) {
+      const std::string path = options.output + ext;
+      std::ofstream out(path);
+      out << text;
+      if (!out) throw Error("hood_peers: cannot write " + path);
+    };
+    write(".json", compare_json(results, options.command, options.machine));
+    write(".csv", compare_csv(results));
+    write(".txt", fmt::format("$ {}\n# {}\n\n", options.command, options.machine) + table);
+  }
+  return 0;
+}
+
+}  // namespace hood_cloth::peers
