@@ -1,0 +1,38 @@
+// hood_peers: Bullet's soft-body cloth and MuJoCo's composite cloth against the converged Newton
+// rollout on the project's scenes (issue 7). Prints a table; writes OUTPUT.{json,csv,txt}.
+//   hood_peers [CASE...] [--frames 90] [--methods newton,bullet,mujoco] [--output PREFIX]
+// A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default
+// scenes and the evaluation's held-out garment (the cape) on its first held-out motion.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "hood_cloth/peers/compare.h"
+
+int main(int argc, char** argv) {
+  hood_cloth::peers::PeersCommandOptions o;
+  o.cases = {"config/scenes/skirt.yaml", "config/scenes/tube_top.yaml", "config/scenes/cape.yaml",
+             "config/scenes/towel.yaml",
+             "config/scenes/cape.yaml:data/motions/held_out/jumping_jacks.bag"};
+  CLI::App app{"Bullet and MuJoCo cloth against hood_cloth's Newton reference on its scenes"};
+  app.add_option("cases", o.cases, "SCENE.yaml or SCENE.yaml:MOTION.bag (default: see --help)");
+  app.add_option("-n,--frames", o.frames, "body frames (steps) per method")->capture_default_str();
+  app.add_option("--methods", o.methods, "newton, bullet, mujoco")->delimiter(',');
+  app.add_option("-o,--output", o.output, "write OUTPUT.json, OUTPUT.csv and OUTPUT.txt");
+  app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
+  app.add_option("--bullet-substeps", o.bullet_substeps, "Bullet steps per frame")
+      ->capture_default_str();
+  app.add_option("--mujoco-substeps", o.mujoco_substeps, "MuJoCo steps per frame")
+      ->capture_default_str();
+  app.add_option("--mujoco-solver", o.mujoco_solver, "MuJoCo's solver: CG, Newton, PGS")
+      ->capture_default_str();
+  app.add_option("--dump", o.dump_dir, "write each method's last frame here as OBJ");
+  CLI11_PARSE(app, argc, argv);
+  for (int i = 0; i < argc; ++i) o.command += (i ? " " : "") + std::string(argv[i]);
+  try {
+    return hood_cloth::peers::run_peers_command(o);
+  } catch (const std::exception& e) {
+    std::cerr << "hood_peers: " << e.what() << "\n";
+    return 1;
+  }
+}
