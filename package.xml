@@ -32,6 +32,7 @@
   <depend>diagnostic_updater</depend>
   <depend>diagnostic_msgs</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>bullet</depend>  <!-- hood_peers only; MuJoCo (libmujoco-dev) has no rosdep key: scripts/install_deps.sh -->
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "hood_cloth/mesh/mesh.h"
@@ -180,6 +181,37 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
   for (const std::string& method : options.methods) {
     if (method == "newton") continue;
     MethodResult r = fresh(method);
+    if (method == "network") {
+      // The project's network through the same Simulator (its fallback guard as configured).
+      if (options.network_model == nullptr) {
+        r.applicable = false;
+        r.note = "no network model given";
+        c.methods.push_back(r);
+        continue;
+      }
+      const SceneModel& net = *options.network_model;
+      say(fmt::format("{}: network, {} frames", c.garment, n));
+      Simulator sim(net);
+      SceneState state;
+      sim.reset(state);
+      Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
+      for (int k = 1; k <= n; ++k) {
+        const auto t0 = Clock::now();
+        sim.step(state, frames[static_cast<size_t>(k)]);
+        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        tally.add(r, k, state.x_curr[g], ms);
+      }
+      tally.finish(r);
+      dump(options, model.garments[g].cloth, c.garment, "network", state.x_curr[g]);
+      r.note = fmt::format(
+          "hood_cloth network {} on the InferenceEngine ({} thread(s)), fallback guard {}: {} "
+          "of {} steps replaced by Newton's",
+          net.config.network.weights, net.config.network.threads,
+          net.config.fallback.enabled ? "on" : "off", state.fallback_steps[g], n);
+      say(fmt::format("{}: network: {}", c.garment, r.note));
+      c.methods.push_back(r);
+      continue;
+    }
     std::unique_ptr<Peer> peer;
     try {
       const PeerScene scene = peer_scene(model, garment);
@@ -208,6 +240,10 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       tally.add(r, k, x, ms);
     }
     tally.finish(r);
+    if (!peer->diagnostics().empty()) {
+      r.note += "; " + peer->diagnostics();
+      say(fmt::format("{}: {}: {}", c.garment, method, peer->diagnostics()));
+    }
     dump(options, model.garments[g].cloth, c.garment, method, peer->positions());
     c.methods.push_back(r);
   }
@@ -330,6 +366,15 @@ int run_peers_command(const PeersCommandOptions& options) {
     config.solver = "newton";
     config.rest.enabled = false;  // the reference steps every frame
     const SceneModel model = SceneModel::build(config);
+    std::unique_ptr<SceneModel> network;
+    if (std::find(options.methods.begin(), options.methods.end(), "network") !=
+        options.methods.end()) {
+      SceneConfig net = config;
+      override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
+                      "hood_peers --weights");
+      network = std::make_unique<SceneModel>(SceneModel::build(net));
+    }
+    co.network_model = network.get();
     SceneMotion inputs(model, motion);
     const int available = inputs.motion().num_frames();
     const int n = std::min(options.frames, std::max(1, available - 1));

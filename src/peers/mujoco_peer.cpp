@@ -294,6 +294,11 @@ class MujocoPeer final : public Peer {
 
   const Points& positions() const override { return x_; }
 
+  std::string diagnostics() const override {
+    return fmt::format("largest strain of the grid's own neighbour distances {:.1f}%",
+                       100 * grid_strain_);
+  }
+
   std::string setup() const override {
     return fmt::format(
         "MuJoCo {} composite cloth: {} x {} grid ({} nodes for {} vertices) of spacing {:.4g} m, "
@@ -325,6 +330,20 @@ class MujocoPeer final : public Peer {
       x_.setConstant(std::numeric_limits<double>::quiet_NaN());
       return;
     }
+    // The grid's own strain (neighbour distances along both axes against the spacing): the
+    // garment's edges are read through the bilinear map, which shortens edges across a fold.
+    for (int i = 0; i < nu_; ++i) {
+      for (int j = 0; j < nv_; ++j) {
+        if (i + 1 < nu_) {
+          grid_strain_ =
+              std::max(grid_strain_, std::abs((node(i + 1, j) - node(i, j)).norm() / spacing_ - 1));
+        }
+        if (j + 1 < nv_) {
+          grid_strain_ =
+              std::max(grid_strain_, std::abs((node(i, j + 1) - node(i, j)).norm() / spacing_ - 1));
+        }
+      }
+    }
     for (Eigen::Index v = 0; v < x_.rows(); ++v) {
       const Weight& w = weights_[static_cast<size_t>(v)];
       const Vec3 p = (1 - w.s) * (1 - w.t) * node(w.i0, w.j0) +
@@ -347,6 +366,7 @@ class MujocoPeer final : public Peer {
   std::vector<Weight> weights_;
   std::vector<Isometry> frames_;
   bool diverged_ = false;
+  double grid_strain_ = 0;
   Points x_;
 };
 

@@ -232,6 +232,7 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
   CompareOptions o;
   o.frames = 3;
   o.compare_frames = {1};
+  o.methods = {"newton", "bullet", "mujoco"};
   const CaseResult c = compare_case(model, 0, frames, o);
   ASSERT_EQ(c.methods.size(), 3u);
   EXPECT_EQ(c.methods[0].method, "newton");

@@ -15,7 +15,9 @@ namespace hood_cloth::peers {
 struct CompareOptions {
   int frames = 90;                             ///< steps (body frames) per method
   std::vector<int> compare_frames{1, 10, 30};  ///< RMS to Newton after these frames (and the end)
-  std::vector<std::string> methods{"newton", "bullet", "mujoco"};
+  std::vector<std::string> methods{"newton", "network", "bullet", "mujoco"};
+  /// The same scene with the network solver, for the method "network" (null: not applicable).
+  const SceneModel* network_model = nullptr;
   BulletOptions bullet;
   MujocoOptions mujoco;
   std::ostream* log = nullptr;  ///< progress, when given
@@ -51,10 +53,11 @@ struct CaseResult {
 };
 
 /// Runs every method of options.methods on garment `garment` of `model` (built with the Newton
-/// solver) over `frames` (frames[0] the start: the rest frame; frames[k] the body at step k;
-/// options.frames steps, or fewer when fewer frames are given). Newton is the Simulator's step
-/// (the model's own solver settings); the peers are built with peer_scene(). A peer that cannot
-/// take the garment (PeerError) is reported as not applicable with the reason.
+/// solver; "network" runs options.network_model, the same scene with the network solver) over
+/// `frames` (frames[0] the start: the rest frame; frames[k] the body at step k; options.frames
+/// steps, or fewer when fewer frames are given). Newton is the Simulator's step (the model's own
+/// solver settings); the peers are built with peer_scene(). A peer that cannot take the garment
+/// (PeerError) is reported as not applicable with the reason.
 CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
                         const CompareOptions& options);
 
@@ -71,7 +74,9 @@ struct PeersCommandOptions {
   /// Cases: "SCENE.yaml" (its own motion) or "SCENE.yaml:MOTION.bag".
   std::vector<std::string> cases;
   int frames = 90;
-  std::vector<std::string> methods{"newton", "bullet", "mujoco"};
+  std::vector<std::string> methods{"newton", "network", "bullet", "mujoco"};
+  /// The network's model for "network" (path or package://; the scene's solver keys otherwise).
+  std::string weights = "package://hood_cloth/models/default/model.safetensors";
   std::string output;   ///< prefix: writes OUTPUT.json, OUTPUT.csv, OUTPUT.txt ("" = none)
   std::string command;  ///< recorded in the JSON
   std::string machine;  ///< recorded in the JSON

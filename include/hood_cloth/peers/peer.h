@@ -73,6 +73,8 @@ class Peer {
   virtual const Points& positions() const = 0;
   /// One line on how the peer was set up (substeps, iterations, the material mapping).
   virtual std::string setup() const = 0;
+  /// What the peer measured of its own model over the steps so far ("" when nothing).
+  virtual std::string diagnostics() const { return ""; }
 };
 
 /// Bullet's btSoftBody cloth (classic position-based soft body in btSoftRigidDynamicsWorld).
