@@ -10,10 +10,12 @@
 #include <iterator>
 #include <string>
 
+#include "grid_mesh.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/model/safetensors.h"
 #include "random_model.h"
+#include "small_meshes.h"
 
 namespace fs = std::filesystem;
 using namespace hood_cloth;
@@ -29,23 +31,8 @@ void write_all(const fs::path& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
 }
 
-TriMesh tetrahedron() {
-  TriMesh m;
-  m.vertices.resize(4, 3);
-  m.vertices << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
-  m.faces.resize(4, 3);
-  m.faces << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
-  return m;
-}
-
-TriMesh square() {
-  TriMesh m;
-  m.vertices.resize(4, 3);
-  m.vertices << 0, 0, 0, 0.5, 0, 0, 0.5, 0.5, 0, 0, 0.5, 0;
-  m.faces.resize(2, 3);
-  m.faces << 0, 1, 2, 0, 2, 3;
-  return m;
-}
+// The 0.5 m square of two triangles.
+TriMesh square() { return testing::grid_mesh(2, 2, 0.5); }
 
 }  // namespace
 
@@ -57,9 +44,9 @@ int main(int argc, char** argv) {
   const fs::path root = argv[1];
   for (const char* dir : {"mesh_files", "mesh", "safetensors"}) fs::create_directories(root / dir);
 
-  save_mesh(tetrahedron(), (root / "mesh_files/tetrahedron.obj").string());
+  save_mesh(testing::tetrahedron(), (root / "mesh_files/tetrahedron.obj").string());
   save_mesh(square(), (root / "mesh_files/square.ply").string());
-  save_mesh(tetrahedron(), (root / "mesh_files/tetrahedron.stl").string());
+  save_mesh(testing::tetrahedron(), (root / "mesh_files/tetrahedron.stl").string());
   const std::pair<const char*, char> prefixed[] = {
       {"tetrahedron.obj", 0}, {"square.ply", 1}, {"tetrahedron.stl", 2}, {"square.ply", 3}};
   int i = 0;

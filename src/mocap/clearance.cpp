@@ -61,12 +61,16 @@ class ClearanceQuery {
   // Least signed distance (m) at (q, root).
   double operator()(const Eigen::VectorXd& q, const Isometry& root) {
     body_.link_poses(q, root, poses_);
+    world_to_obstacle_.resize(obstacles_.size());
+    for (size_t i = 0; i < obstacles_.size(); ++i)
+      world_to_obstacle_[i] = poses_[static_cast<size_t>(obstacles_[i].link)].inverse();
     double least = std::numeric_limits<double>::infinity();
     for (const auto& [link, v] : moving_) {
       const Vec3 world =
           poses_[static_cast<size_t>(link)] * body_.local_vertices().row(v).transpose();
-      for (const Obstacle& o : obstacles_) {
-        const Vec3 p = poses_[static_cast<size_t>(o.link)].inverse() * world;
+      for (size_t i = 0; i < obstacles_.size(); ++i) {
+        const Obstacle& o = obstacles_[i];
+        const Vec3 p = world_to_obstacle_[i] * world;
         const NearestFace near = o.bvh.nearest(p);
         if (near.face < 0) continue;
         least = std::min(least, o.bvh.face_normal(near.face).dot(p - near.point));
@@ -94,6 +98,7 @@ class ClearanceQuery {
   std::vector<std::pair<int, int>> moving_;  // (link, body vertex)
   std::vector<Obstacle> obstacles_;
   std::vector<Isometry> poses_;
+  std::vector<Isometry> world_to_obstacle_;  // per obstacle, inverted once per query
 };
 
 void validate(const ClearanceConfig& config) {

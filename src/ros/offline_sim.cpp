@@ -39,6 +39,7 @@ struct GarmentStats {
   long fallback_steps = 0, asleep_steps = 0;  // network steps Newton replaced; rest switch
   double iterations = 0, max_iterations = 0, seconds = 0;
   double max_penetration = 0, max_strain = 0, worst_relative_residual = 0;
+  double max_stretch = 0, max_compression = 0;
   double energy = 0, gradient_norm = 0;  // sums over the steps (J, J/m)
   void add(const GarmentStepReport& r) {
     energy += r.newton.energy.total();
@@ -53,6 +54,8 @@ struct GarmentStats {
     seconds += r.newton.seconds;
     max_penetration = std::max(max_penetration, r.max_penetration);
     max_strain = std::max(max_strain, r.max_edge_strain);
+    max_stretch = std::max(max_stretch, r.max_edge_stretch);
+    max_compression = std::max(max_compression, r.max_edge_compression);
     if (r.newton.initial_gradient_norm > 0) {
       worst_relative_residual = std::max(worst_relative_residual,
                                          r.newton.gradient_norm / r.newton.initial_gradient_norm);
@@ -141,8 +144,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   } else {
     fmt::print("solver newton\n");
   }
-  fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10} {:>9} {:>8} {:>5} {:>11}\n", "garment", "verts",
-             "steps", "iters", "ms/step", "max pen", "strain", "NaN", "energy J");
+  fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10} {:>9} {:>8} {:>8} {:>5} {:>11}\n", "garment", "verts",
+             "steps", "iters", "ms/step", "max pen", "stretch", "compress", "NaN", "energy J");
   for (size_t g = 0; g < stats.size(); ++g) {
     const auto& s = stats[g];
     const auto& name = model.garments[g].name;
@@ -155,6 +158,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
            {"mean_energy_j", s.steps ? s.energy / s.steps : 0.0},
            {"max_penetration_m", s.max_penetration},
            {"max_edge_strain", s.max_strain},
+           {"max_edge_stretch", s.max_stretch},
+           {"max_edge_compression", s.max_compression},
            {"nan_steps", s.nan_steps},
            {"asleep_steps", s.asleep_steps}};
     if (network) {
@@ -168,11 +173,12 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       out["unconverged_steps"] = s.unconverged;
       out["worst_relative_residual"] = s.worst_relative_residual;
     }
-    fmt::print("{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>5} {:>11.4g}\n", name,
-               model.garments[g].cloth.num_vertices(), s.steps,
-               network ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms,
-               1e3 * s.max_penetration, 100 * s.max_strain, s.nan_steps,
-               s.steps ? s.energy / s.steps : 0.0);
+    fmt::print(
+        "{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>7.1f}% {:>5} {:>11.4g}\n", name,
+        model.garments[g].cloth.num_vertices(), s.steps,
+        network ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms, 1e3 * s.max_penetration,
+        100 * s.max_stretch, 100 * s.max_compression, s.nan_steps,
+        s.steps ? s.energy / s.steps : 0.0);
     failures += s.nan_steps > 0;
     if (network && s.fallback_steps > 0) {
       fmt::print("{:<12} {} of {} network steps rejected and replaced by Newton's (fallback)\n", "",

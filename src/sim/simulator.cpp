@@ -321,7 +321,11 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     }
     const auto measure = [&] {
       report.finite = w.x_next.allFinite();
-      report.max_edge_strain = report.finite ? max_edge_strain(garment.cloth, w.x_next) : kInf;
+      const EdgeStrain strain =
+          report.finite ? edge_strain(garment.cloth, w.x_next) : EdgeStrain{kInf, kInf};
+      report.max_edge_strain = strain.max();
+      report.max_edge_stretch = strain.stretch;
+      report.max_edge_compression = strain.compression;
       report.max_penetration =
           has_body && report.finite
               ? max_penetration(w.x_next, bvh_next_, model_.config.physics.contact_search_radius)
@@ -419,14 +423,20 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
   }
 }
 
-double max_edge_strain(const ClothModel& cloth, const Points& x) {
-  double worst = 0;
+EdgeStrain edge_strain(const ClothModel& cloth, const Points& x) {
+  EdgeStrain worst;
   for (const auto& e : cloth.topology.edges) {
     const double rest = (cloth.rest.row(e.v0) - cloth.rest.row(e.v1)).norm();
-    const double now = (x.row(e.v0) - x.row(e.v1)).norm();
-    if (rest > 0) worst = std::max(worst, std::abs(now / rest - 1.0));
+    if (!(rest > 0)) continue;
+    const double ratio = (x.row(e.v0) - x.row(e.v1)).norm() / rest;
+    worst.stretch = std::max(worst.stretch, ratio - 1.0);
+    worst.compression = std::max(worst.compression, 1.0 - ratio);
   }
   return worst;
+}
+
+double max_edge_strain(const ClothModel& cloth, const Points& x) {
+  return edge_strain(cloth, x).max();
 }
 
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius) {

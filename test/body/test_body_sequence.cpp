@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "../common/small_meshes.h"
 #include "body_test_util.h"
 #include "hood_cloth/body/body_model.h"
 
@@ -11,15 +12,7 @@ namespace hood_cloth {
 namespace {
 
 using test::TempDir;
-
-TriMesh tetrahedron() {
-  TriMesh m;
-  m.vertices.resize(4, 3);
-  m.vertices << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
-  m.faces.resize(4, 3);
-  m.faces << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
-  return m;
-}
+using testing::tetrahedron;
 
 // Frame k: the tetrahedron moved by k * (0.1, 0, -0.2) and its apex raised by 0.05 k.
 TriMesh frame(int k) {

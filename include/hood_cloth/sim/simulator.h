@@ -95,6 +95,9 @@ struct GarmentStepReport {
   NewtonReport newton;
   double max_penetration = 0;  ///< m, deepest garment vertex inside the body (>= 0)
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
+  /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
+  /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
+  double max_edge_stretch = 0, max_edge_compression = 0;
   bool finite = true;
   /// The rest switch held the garment this step (no solver ran; the other fields are the last
   /// solved step's).
@@ -180,6 +183,15 @@ class Simulator {
 };
 
 /// Measures of a garment configuration against the body and its rest shape.
+struct EdgeStrain {
+  double stretch = 0;      ///< max (l / l_rest - 1) over mesh edges, >= 0
+  double compression = 0;  ///< max (1 - l / l_rest) over mesh edges, >= 0
+  double max() const { return stretch > compression ? stretch : compression; }
+};
+/// Edge strain of positions x (V x 3, m) against the cloth's rest edge lengths; edges of zero
+/// rest length are skipped.
+EdgeStrain edge_strain(const ClothModel& cloth, const Points& x);
+/// edge_strain(cloth, x).max(): max |l/l_rest - 1| over mesh edges.
 double max_edge_strain(const ClothModel& cloth, const Points& x);
 /// Deepest penetration (m, >= 0) of garment vertices into the body, via nearest face normals.
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
