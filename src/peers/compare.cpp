@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -11,9 +12,11 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/ros/scene_motion.h"
+#include "hood_cloth/viz/plot.h"
 
 namespace hood_cloth::peers {
 namespace {
@@ -102,6 +105,18 @@ void dump(const CompareOptions& o, const ClothModel& cloth, const std::string& g
 
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
+// K of a method "newtonK" (K >= 1 Newton iterations per step), else 0.
+int newton_cap(const std::string& method) {
+  constexpr std::string_view kPrefix = "newton";
+  if (method.size() <= kPrefix.size() || method.compare(0, kPrefix.size(), kPrefix) != 0) return 0;
+  int k = 0;
+  for (size_t i = kPrefix.size(); i < method.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(method[i])) || k > 1000) return 0;
+    k = 10 * k + (method[i] - '0');
+  }
+  return k;
+}
+
 std::string fixed(double v, int digits) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
 }
@@ -181,6 +196,32 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
   for (const std::string& method : options.methods) {
     if (method == "newton") continue;
     MethodResult r = fresh(method);
+    if (const int cap = newton_cap(method); cap > 0) {
+      // The same Simulator, each step stopped after `cap` Newton iterations (or at convergence).
+      SceneModel capped = model;
+      capped.config.newton.max_iterations = cap;
+      say(fmt::format("{}: {}, {} frames", c.garment, method, n));
+      Simulator sim(capped);
+      SceneState state;
+      sim.reset(state);
+      Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
+      int converged = 0;
+      for (int k = 1; k <= n; ++k) {
+        const auto t0 = Clock::now();
+        sim.step(state, frames[static_cast<size_t>(k)]);
+        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        converged += state.last_reports[g].newton.converged ? 1 : 0;
+        tally.add(r, k, state.x_curr[g], ms);
+      }
+      tally.finish(r);
+      dump(options, model.garments[g].cloth, c.garment, method, state.x_curr[g]);
+      r.note = fmt::format(
+          "hood_cloth NewtonSolver stopped after {} iteration(s) per step; {} of {} steps "
+          "converged within them",
+          cap, converged, n);
+      c.methods.push_back(r);
+      continue;
+    }
     if (method == "network") {
       // The project's network through the same Simulator (its fallback guard as configured).
       if (options.network_model == nullptr) {
@@ -220,8 +261,10 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       } else if (method == "mujoco") {
         peer = make_mujoco_peer(scene, options.mujoco);
       } else {
-        throw Error(
-            fmt::format("hood_peers: unknown method '{}' (newton, bullet, mujoco)", method));
+        throw Error(fmt::format(
+            "hood_peers: unknown method '{}' (newton, newton<K> for K iterations, network, "
+            "bullet, mujoco)",
+            method));
       }
     } catch (const PeerError& e) {
       r.applicable = false;
@@ -346,6 +389,35 @@ std::string compare_table(const std::vector<CaseResult>& cases) {
   return s;
 }
 
+std::vector<PlotPanel> compare_plot(const std::vector<CaseResult>& cases) {
+  std::vector<PlotPanel> panels;
+  for (const CaseResult& c : cases) {
+    // The error after 30 frames where the run has them, else at its end.
+    size_t at = c.compare_frames.size();
+    int frame = c.frames;
+    for (size_t i = 0; i < c.compare_frames.size(); ++i) {
+      if (c.compare_frames[i] == 30) at = i, frame = 30;
+    }
+    PlotPanel p;
+    p.title = fmt::format("{} ({} v)", c.name, c.vertices);
+    p.scatter = p.log_x = p.log_y = true;
+    p.x_label = "ms per frame";
+    p.y_label = fmt::format("RMS mm to Newton after {} frames", frame);
+    for (const MethodResult& r : c.methods) {
+      if (!r.applicable) continue;
+      if (r.method == "newton") {
+        p.x_marks.emplace_back(r.median_ms, "newton");  // the reference: error 0 by definition
+        continue;
+      }
+      p.x.push_back(r.median_ms);
+      p.y.push_back(r.rms_mm[at]);
+      p.labels.push_back(r.method);
+    }
+    panels.push_back(std::move(p));
+  }
+  return panels;
+}
+
 int run_peers_command(const PeersCommandOptions& options) {
   if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
   CompareOptions co;
@@ -405,6 +477,7 @@ int run_peers_command(const PeersCommandOptions& options) {
     write(".json", compare_json(results, options.command, options.machine));
     write(".csv", compare_csv(results));
     write(".txt", fmt::format("$ {}\n# {}\n\n", options.command, options.machine) + table);
+    write_plot_png(options.output + ".png", compare_plot(results), 3, 460, 300);
   }
   return 0;
 }

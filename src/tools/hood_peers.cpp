@@ -1,7 +1,8 @@
 // hood_peers: Bullet's soft-body cloth, MuJoCo's composite cloth and the project's network
-// against the converged Newton rollout on the project's scenes (issue 7). Prints a table; writes
-// OUTPUT.{json,csv,txt}.
-//   hood_peers [CASE...] [--frames 90] [--methods newton,network,bullet,mujoco] [-o PREFIX]
+// and Newton stopped after K iterations against the converged Newton rollout on the project's
+// scenes (issue 7). Prints a table; writes OUTPUT.{json,csv,txt,png} (png: error against time).
+//   hood_peers [CASE...] [--frames 90] [--methods newton,newton1,...,network,bullet,mujoco]
+//              [-o PREFIX]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default
 // scenes and the evaluation's held-out garment (the cape) on its first held-out motion.
 #include <CLI/CLI.hpp>
@@ -18,10 +19,13 @@ int main(int argc, char** argv) {
   CLI::App app{"Bullet and MuJoCo cloth against hood_cloth's Newton reference on its scenes"};
   app.add_option("cases", o.cases, "SCENE.yaml or SCENE.yaml:MOTION.bag (default: see --help)");
   app.add_option("-n,--frames", o.frames, "body frames (steps) per method")->capture_default_str();
-  app.add_option("--methods", o.methods, "newton, network, bullet, mujoco")->delimiter(',');
+  app.add_option("--methods", o.methods,
+                 "newton, newtonK (K iterations per step), network, bullet, mujoco")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--weights", o.weights, "the network's model (.safetensors)")
       ->capture_default_str();
-  app.add_option("-o,--output", o.output, "write OUTPUT.json, OUTPUT.csv and OUTPUT.txt");
+  app.add_option("-o,--output", o.output, "write OUTPUT.json, .csv, .txt and .png");
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
   app.add_option("--bullet-substeps", o.bullet_substeps, "Bullet steps per frame")
       ->capture_default_str();

@@ -13,9 +13,9 @@
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/train/network.h"
 #include "hood_cloth/train/physics_loss.h"
-#include "hood_cloth/train/png_plot.h"
 #include "hood_cloth/train/torch_runtime.h"
 #include "hood_cloth/train/training_data.h"
+#include "hood_cloth/viz/plot.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;

@@ -232,11 +232,15 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
   CompareOptions o;
   o.frames = 3;
   o.compare_frames = {1};
-  o.methods = {"newton", "bullet", "mujoco"};
+  // newton50: the scene's own cap (50), so the very same steps; newton1: one iteration each.
+  o.methods = {"newton", "newton50", "newton1", "bullet", "mujoco"};
   const CaseResult c = compare_case(model, 0, frames, o);
-  ASSERT_EQ(c.methods.size(), 3u);
+  ASSERT_EQ(c.methods.size(), 5u);
   EXPECT_EQ(c.methods[0].method, "newton");
   EXPECT_EQ(c.methods[0].rms_mm.front(), 0.0);
+  EXPECT_EQ(c.methods[1].rms_mm.back(), 0.0);
+  EXPECT_GT(c.methods[2].rms_mm.back(), 0.0);
+  EXPECT_NE(c.methods[2].note.find("after 1 iteration"), std::string::npos) << c.methods[2].note;
   for (const auto& r : c.methods) {
     SCOPED_TRACE(r.method);
     EXPECT_TRUE(r.applicable) << r.note;
@@ -247,6 +251,17 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
   }
   EXPECT_NE(compare_json({c}, "cmd", "machine").find("\"rms_to_newton_mm\""), std::string::npos);
   EXPECT_NE(compare_csv({c}).find("towel"), std::string::npos);
+
+  // The plot: one panel, converged Newton as its time mark, a labelled point per other method.
+  const std::vector<PlotPanel> plot = compare_plot({c});
+  ASSERT_EQ(plot.size(), 1u);
+  ASSERT_EQ(plot[0].x_marks.size(), 1u);
+  EXPECT_EQ(plot[0].x_marks[0].first, c.methods[0].median_ms);
+  EXPECT_EQ(plot[0].labels, (std::vector<std::string>{"newton50", "newton1", "bullet", "mujoco"}));
+  EXPECT_TRUE(plot[0].log_x && plot[0].log_y && plot[0].scatter);
+
+  o.methods = {"newton", "newtonX"};
+  EXPECT_THROW(compare_case(model, 0, frames, o), Error);
 }
 
 }  // namespace

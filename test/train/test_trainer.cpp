@@ -8,7 +8,6 @@
 #include "../common/temp_dir.h"
 #include "hood_cloth/assets/mannequin.h"
 #include "hood_cloth/model/model_file.h"
-#include "hood_cloth/train/png_plot.h"
 #include "hood_cloth/train/trainer.h"
 #include "hood_cloth/train/training_data.h"
 
@@ -260,97 +259,6 @@ TEST(Trainer, ResumeReproducesAnUninterruptedRun) {
   TrainConfig other = c;
   other.network.latent_size = 8;
   EXPECT_THROW(Trainer(other, ob), TrainError);
-}
-
-// A tiny inflate for the fixed-Huffman blocks encode_png writes: an independent decoder.
-class Inflater {
- public:
-  explicit Inflater(const std::string& s) : s_(s) {}
-  std::string run() {
-    pos_ = 2 * 8;  // zlib header
-    std::string out;
-    bool final = false;
-    while (!final) {
-      final = bits(1);
-      const int type = bits(2);
-      if (type != 1) throw std::runtime_error("not a fixed-Huffman block");
-      for (;;) {
-        const int sym = symbol();
-        if (sym < 256) {
-          out.push_back(static_cast<char>(sym));
-        } else if (sym == 256) {
-          break;
-        } else {
-          static const int base[29] = {3,  4,  5,  6,   7,   8,   9,   10,  11, 13,
-                                       15, 17, 19, 23,  27,  31,  35,  43,  51, 59,
-                                       67, 83, 99, 115, 131, 163, 195, 227, 258};
-          static const int extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
-                                        2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
-          static const int dbase[30] = {1,    2,    3,    4,     5,     7,    9,    13,
-                                        17,   25,   33,   49,    65,    97,   129,  193,
-                                        257,  385,  513,  769,   1025,  1537, 2049, 3073,
-                                        4097, 6145, 8193, 12289, 16385, 24577};
-          static const int dextra[30] = {0, 0, 0, 0, 1, 1, 2, 2,  3,  3,  4,  4,  5,  5,  6,
-                                         6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
-          const int len = base[sym - 257] + bits(extra[sym - 257]);
-          int d = 0;
-          for (int i = 0; i < 5; ++i) d = (d << 1) | bits(1);
-          const int dist = dbase[d] + bits(dextra[d]);
-          for (int i = 0; i < len; ++i) out.push_back(out[out.size() - dist]);
-        }
-      }
-    }
-    return out;
-  }
-
- private:
-  int bits(int n) {
-    int v = 0;
-    for (int i = 0; i < n; ++i, ++pos_) v |= ((s_[pos_ / 8] >> (pos_ % 8)) & 1) << i;
-    return v;
-  }
-  int symbol() {  // fixed literal/length code, read MSB first
-    int code = 0;
-    for (int len = 1; len <= 9; ++len) {
-      code = (code << 1) | bits(1);
-      if (len == 7 && code <= 0x17) return 256 + code;
-      if (len == 8 && code >= 0x30 && code <= 0xbf) return code - 0x30;
-      if (len == 8 && code >= 0xc0 && code <= 0xc7) return 280 + code - 0xc0;
-      if (len == 9 && code >= 0x190) return 144 + code - 0x190;
-    }
-    throw std::runtime_error("bad code");
-  }
-  const std::string& s_;
-  size_t pos_ = 0;
-};
-
-TEST(Png, EncodesDecodablePixels) {
-  const int w = 37, h = 11;
-  std::vector<std::uint8_t> rgb(3 * w * h, 255);
-  for (int i = 0; i < w * h; ++i) {
-    if (i % 7 == 0) rgb[3 * i] = static_cast<std::uint8_t>(i);
-  }
-  const std::string png = encode_png(w, h, rgb);
-  ASSERT_EQ(png.substr(0, 8), "\x89PNG\r\n\x1a\n");
-  // IDAT follows the 25-byte IHDR chunk.
-  const size_t idat = 8 + 25;
-  ASSERT_EQ(png.substr(idat + 4, 4), "IDAT");
-  const std::uint32_t len = (static_cast<std::uint8_t>(png[idat]) << 24) |
-                            (static_cast<std::uint8_t>(png[idat + 1]) << 16) |
-                            (static_cast<std::uint8_t>(png[idat + 2]) << 8) |
-                            static_cast<std::uint8_t>(png[idat + 3]);
-  const std::string raw = Inflater(png.substr(idat + 8, len)).run();
-  ASSERT_EQ(raw.size(), static_cast<size_t>(h * (1 + 3 * w)));
-  for (int y = 0; y < h; ++y) {
-    ASSERT_EQ(raw[y * (1 + 3 * w)], 0);  // filter none
-    for (int x = 0; x < 3 * w; ++x) {
-      ASSERT_EQ(static_cast<std::uint8_t>(raw[y * (1 + 3 * w) + 1 + x]), rgb[y * 3 * w + x]);
-    }
-  }
-  EXPECT_THROW(encode_png(2, 2, rgb), Error);
-  testing::TempDir dir;
-  write_plot_png(dir.file("p.png"), {{"loss", {0, 1, 2, 3}, {4, 3, 2.5, 2}}, {"empty", {}, {}}});
-  EXPECT_GT(std::filesystem::file_size(dir.file("p.png")), 100u);
 }
 
 }  // namespace

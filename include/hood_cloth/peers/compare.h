@@ -9,6 +9,7 @@
 
 #include "hood_cloth/peers/peer.h"
 #include "hood_cloth/sim/simulator.h"
+#include "hood_cloth/viz/plot.h"
 
 namespace hood_cloth::peers {
 
@@ -53,7 +54,8 @@ struct CaseResult {
 };
 
 /// Runs every method of options.methods on garment `garment` of `model` (built with the Newton
-/// solver; "network" runs options.network_model, the same scene with the network solver) over
+/// solver; "newtonK" is the same Newton stopped after K iterations per step; "network" runs
+/// options.network_model, the same scene with the network solver) over
 /// `frames` (frames[0] the start: the rest frame; frames[k] the body at step k; options.frames
 /// steps, or fewer when fewer frames are given). Newton is the Simulator's step (the model's own
 /// solver settings); the peers are built with peer_scene(). A peer that cannot take the garment
@@ -68,16 +70,21 @@ std::string compare_json(const std::vector<CaseResult>& cases, const std::string
 std::string compare_csv(const std::vector<CaseResult>& cases);
 /// A plain-text table.
 std::string compare_table(const std::vector<CaseResult>& cases);
+/// One panel per case: each method's RMS distance to Newton (mm, after 30 frames, or at the end of
+/// shorter runs) against its median ms per frame, log axes; converged Newton as a vertical line at
+/// its time. For write_plot_png().
+std::vector<PlotPanel> compare_plot(const std::vector<CaseResult>& cases);
 
 /// The hood_peers command.
 struct PeersCommandOptions {
   /// Cases: "SCENE.yaml" (its own motion) or "SCENE.yaml:MOTION.bag".
   std::vector<std::string> cases;
   int frames = 90;
-  std::vector<std::string> methods{"newton", "network", "bullet", "mujoco"};
+  std::vector<std::string> methods{"newton",  "newton1", "newton2", "newton3",
+                                   "newton5", "network", "bullet",  "mujoco"};
   /// The network's model for "network" (path or package://; the scene's solver keys otherwise).
   std::string weights = "package://hood_cloth/models/default/model.safetensors";
-  std::string output;   ///< prefix: writes OUTPUT.json, OUTPUT.csv, OUTPUT.txt ("" = none)
+  std::string output;   ///< prefix: writes OUTPUT.json, .csv, .txt and .png (the plot) ("" = none)
   std::string command;  ///< recorded in the JSON
   std::string machine;  ///< recorded in the JSON
   int bullet_substeps = 8;
