@@ -26,6 +26,12 @@ struct Canvas {
     std::copy(c.begin(), c.end(), rgb.begin() + 3 * (y * w + x));
   }
   void line(double x0, double y0, double x1, double y1, std::array<std::uint8_t, 3> c) {
+    // Off-canvas ends are clamped to a frame one canvas wide around it (so a segment costs at
+    // most a few canvas sizes of steps); non-finite ends draw nothing.
+    if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1))
+      return;
+    x0 = std::clamp(x0, -1.0 * w, 2.0 * w), x1 = std::clamp(x1, -1.0 * w, 2.0 * w);
+    y0 = std::clamp(y0, -1.0 * h, 2.0 * h), y1 = std::clamp(y1, -1.0 * h, 2.0 * h);
     const int steps = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
     for (int s = 0; s <= steps; ++s) {
       const double t = static_cast<double>(s) / steps;
@@ -153,8 +159,17 @@ struct Axis {
       a -= pad, b += pad;
     }
     step = nice_step(b - a, 4);
+    if (!(step > 0) || !std::isfinite(step)) step = 1;  // a range too small or too large
     lo = std::floor(a / step) * step;
     hi = std::ceil(b / step) * step;
+    if (!(hi > lo) || !std::isfinite(hi - lo)) lo = a, hi = a + step;
+  }
+  // The ticks, at most 64.
+  std::vector<double> ticks() const {
+    std::vector<double> t;
+    for (double u = std::ceil(lo / step) * step; u <= hi + 0.5 * step && t.size() < 64; u += step)
+      t.push_back(u);
+    return t;
   }
   std::string label(double u) const {
     return log ? tick_label(std::pow(10.0, u), std::pow(10.0, u)) : tick_label(u, step);
@@ -202,12 +217,12 @@ void draw_panel(Canvas& c, int ox, int oy, int pw, int ph, const PlotPanel& p) {
   }
   ax.fit(x0, x1, false);
   ay.fit(y0, y1, true);
-  for (double y = ay.lo; y <= ay.hi + 0.5 * ay.step; y += ay.step) {
+  for (const double y : ay.ticks()) {
     c.line(left + 1, ay.pixel(y), right, ay.pixel(y), kGrid);
     const std::string s = ay.label(y);
     text(c, left - 6 - text_width(s, 1), static_cast<int>(ay.pixel(y)) - 3, s, 1, kText);
   }
-  for (double x = std::ceil(ax.lo / ax.step) * ax.step; x <= ax.hi + 0.5 * ax.step; x += ax.step) {
+  for (const double x : ax.ticks()) {
     if (ax.log) c.line(ax.pixel(x), top, ax.pixel(x), bottom - 1, kGrid);
     c.line(ax.pixel(x), bottom, ax.pixel(x), bottom + 4, kAxis);
     const std::string s = ax.label(x);

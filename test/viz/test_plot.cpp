@@ -50,6 +50,14 @@ TEST(Plot, CurvesAndLabelledPointsOnLogAxes) {
   EXPECT_EQ(count_color(image, 44, 160, 44), 0);
   EXPECT_EQ(count_color(image, 255, 127, 14), 0);
   EXPECT_THROW(plot_image({curve}, 1, 50, 50), Error);
+  // Degenerate ranges draw (and end): a flat curve, values a denormal apart, the largest doubles.
+  const double tiny = std::numeric_limits<double>::denorm_min(),
+               huge = std::numeric_limits<double>::max();
+  EXPECT_EQ(
+      plot_image({curve_panel("flat", {1, 2}, {3, 3}), curve_panel("tiny", {0, tiny}, {0, tiny}),
+                  curve_panel("huge", {-huge, huge}, {-huge, huge})})
+          .width,
+      3 * 420);
 }
 
 TEST(Plot, WritesAPngAtomically) {
