@@ -33,13 +33,7 @@ double median(std::vector<double> v) {
 
 // RMS over the free vertices of |a - b|, mm.
 double rms_mm(const Points& a, const Points& b, const ClothModel& cloth) {
-  double sum = 0;
-  int n = 0;
-  for (Eigen::Index v = 0; v < a.rows(); ++v) {
-    if (cloth.is_pinned(static_cast<int>(v))) continue;
-    sum += (a.row(v) - b.row(v)).squaredNorm();
-    ++n;
-  }
+  const auto [sum, n] = free_squared_distance(cloth, a, b);
   return n > 0 ? 1e3 * std::sqrt(sum / n) : kNaN;
 }
 
@@ -162,31 +156,41 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
     return r;
   };
 
-  // The Newton reference: the Simulator's converged implicit steps.
+  // A rollout of `m` through the Simulator, tallied against the reference (its positions are
+  // appended to *record first when given: the reference run itself). Returns the steps whose
+  // Newton solve converged.
   std::vector<Points> reference;
-  {
-    MethodResult r = fresh("newton");
-    say(fmt::format("{}: newton, {} frames", c.garment, n));
-    Simulator sim(model);
-    SceneState state;
+  const auto roll_out = [&](const SceneModel& m, MethodResult& r, std::vector<Points>* record,
+                            SceneState& state) {
+    say(fmt::format("{}: {}, {} frames", c.garment, r.method, n));
+    Simulator sim(m);
     sim.reset(state);
-    reference.push_back(state.x_curr[g]);
+    if (record != nullptr) record->push_back(state.x_curr[g]);
     Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
-    int unconverged = 0;
+    int converged = 0;
     for (int k = 1; k <= n; ++k) {
       const auto t0 = Clock::now();
       sim.step(state, frames[static_cast<size_t>(k)]);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      reference.push_back(state.x_curr[g]);
-      unconverged += state.last_reports[g].newton.converged ? 0 : 1;
+      if (record != nullptr) record->push_back(state.x_curr[g]);
+      converged += state.last_reports[g].newton.converged ? 1 : 0;
       tally.add(r, k, state.x_curr[g], ms);
     }
     tally.finish(r);
-    dump(options, model.garments[g].cloth, c.garment, "newton", state.x_curr[g]);
+    dump(options, model.garments[g].cloth, c.garment, r.method, state.x_curr[g]);
+    return converged;
+  };
+
+  // The Newton reference: the Simulator's converged implicit steps.
+  {
+    MethodResult r = fresh("newton");
+    SceneState state;
+    const int converged = roll_out(model, r, &reference, state);
     r.note = fmt::format(
         "hood_cloth NewtonSolver (CHOLMOD), max {} iterations, relative "
         "tolerance {:.3g}; {} of {} steps unconverged",
-        model.config.newton.max_iterations, model.config.newton.relative_tolerance, unconverged, n);
+        model.config.newton.max_iterations, model.config.newton.relative_tolerance, n - converged,
+        n);
     if (std::find(options.methods.begin(), options.methods.end(), "newton") !=
         options.methods.end()) {
       c.methods.push_back(r);
@@ -200,21 +204,8 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       // The same Simulator, each step stopped after `cap` Newton iterations (or at convergence).
       SceneModel capped = model;
       capped.config.newton.max_iterations = cap;
-      say(fmt::format("{}: {}, {} frames", c.garment, method, n));
-      Simulator sim(capped);
       SceneState state;
-      sim.reset(state);
-      Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
-      int converged = 0;
-      for (int k = 1; k <= n; ++k) {
-        const auto t0 = Clock::now();
-        sim.step(state, frames[static_cast<size_t>(k)]);
-        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        converged += state.last_reports[g].newton.converged ? 1 : 0;
-        tally.add(r, k, state.x_curr[g], ms);
-      }
-      tally.finish(r);
-      dump(options, model.garments[g].cloth, c.garment, method, state.x_curr[g]);
+      const int converged = roll_out(capped, r, nullptr, state);
       r.note = fmt::format(
           "hood_cloth NewtonSolver stopped after {} iteration(s) per step; {} of {} steps "
           "converged within them",
@@ -231,19 +222,8 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
         continue;
       }
       const SceneModel& net = *options.network_model;
-      say(fmt::format("{}: network, {} frames", c.garment, n));
-      Simulator sim(net);
       SceneState state;
-      sim.reset(state);
-      Tally tally(model, garment, &bvh, &reference, c.compare_frames, n);
-      for (int k = 1; k <= n; ++k) {
-        const auto t0 = Clock::now();
-        sim.step(state, frames[static_cast<size_t>(k)]);
-        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        tally.add(r, k, state.x_curr[g], ms);
-      }
-      tally.finish(r);
-      dump(options, model.garments[g].cloth, c.garment, "network", state.x_curr[g]);
+      roll_out(net, r, nullptr, state);
       r.note = fmt::format(
           "hood_cloth network {} on the InferenceEngine ({} thread(s)), fallback guard {}: {} "
           "of {} steps replaced by Newton's",

@@ -439,26 +439,41 @@ double max_edge_strain(const ClothModel& cloth, const Points& x) {
   return edge_strain(cloth, x).max();
 }
 
-double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
-  double deepest = 0;
+std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Points& a,
+                                             const Points& b) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index v = 0; v < a.rows(); ++v) {
+    if (cloth.is_pinned(static_cast<int>(v))) continue;
+    sum += (a.row(v) - b.row(v)).squaredNorm();
+    ++n;
+  }
+  return {sum, n};
+}
+
+// Calls f(d) with the signed distance d (m, along the face normal) of each vertex of x to its
+// nearest body face within search_radius; vertices with no face that near are skipped.
+template <class F>
+void for_each_body_distance(const Points& x, const TriangleBVH& body_bvh, double search_radius,
+                            F&& f) {
   for (Eigen::Index v = 0; v < x.rows(); ++v) {
     const Vec3 p = x.row(v).transpose();
     const NearestFace nf = body_bvh.nearest(p, search_radius);
     if (nf.face < 0) continue;
-    const double d = face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point);
-    deepest = std::max(deepest, -d);
+    f(face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point));
   }
+}
+
+double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
+  double deepest = 0;
+  for_each_body_distance(x, body_bvh, search_radius,
+                         [&](double d) { deepest = std::max(deepest, -d); });
   return deepest;
 }
 
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
   int inside = 0;
-  for (Eigen::Index v = 0; v < x.rows(); ++v) {
-    const Vec3 p = x.row(v).transpose();
-    const NearestFace nf = body_bvh.nearest(p, search_radius);
-    if (nf.face < 0) continue;
-    if (face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point) < 0) ++inside;
-  }
+  for_each_body_distance(x, body_bvh, search_radius, [&](double d) { inside += d < 0 ? 1 : 0; });
   return inside;
 }
 

@@ -39,18 +39,6 @@ Points coast(const Sequence& s) {
   return x;
 }
 
-// Sum of squared distances over the free vertices, and their count.
-std::pair<double, int> squared_distance(const Points& a, const Points& b, const ClothModel& cloth) {
-  double sum = 0;
-  int n = 0;
-  for (Eigen::Index v = 0; v < a.rows(); ++v) {
-    if (cloth.is_pinned(static_cast<int>(v))) continue;
-    sum += (a.row(v) - b.row(v)).squaredNorm();
-    ++n;
-  }
-  return {sum, n};
-}
-
 using Method = std::function<Points(Sequence&)>;
 
 }  // namespace
@@ -158,7 +146,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
                 r = (pot.value(xc) - e_star) / denom;
                 ratios[name].push_back(r);
               }
-              const auto [s2, n] = squared_distance(xc, x, ref.cloth());
+              const auto [s2, n] = free_squared_distance(ref.cloth(), xc, x);
               sq[name].first += s2;
               sq[name].second += n;
               line += fmt::format(" | {} r {:.3g} rms {:.2f} mm", name, r,
@@ -222,7 +210,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           seq.finish_step(x);
           for (size_t i = 0; i < r.compare_frames.size(); ++i) {
             if (r.compare_frames[i] == k + 1) {
-              const auto [s2, n] = squared_distance(seq.x_curr(), reference[k + 1], seq.cloth());
+              const auto [s2, n] =
+                  free_squared_distance(seq.cloth(), seq.x_curr(), reference[k + 1]);
               r.rms_to_newton_mm[i] = n > 0 ? 1e3 * std::sqrt(s2 / n) : kNaN;
             }
           }

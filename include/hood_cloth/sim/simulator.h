@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hood_cloth/body/body_model.h"
@@ -193,6 +194,10 @@ struct EdgeStrain {
 EdgeStrain edge_strain(const ClothModel& cloth, const Points& x);
 /// edge_strain(cloth, x).max(): max |l/l_rest - 1| over mesh edges.
 double max_edge_strain(const ClothModel& cloth, const Points& x);
+/// Sum over the cloth's free (unpinned) vertices of |a_v - b_v|^2 (m^2; a, b: V x 3), and how
+/// many vertices that is: the parts of an RMS distance that can be pooled over frames.
+std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Points& a,
+                                             const Points& b);
 /// Deepest penetration (m, >= 0) of garment vertices into the body, via nearest face normals.
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
 /// Garment vertices inside the body: negative signed distance to the nearest body face within
