@@ -176,14 +176,31 @@ bool starts_like_ply(const char* data, size_t size) {
          std::tolower(data[2] & 0xff) == 'y';
 }
 
+// Where the magic number of a PLY file is for assimp: its line reader skips line ends ('\n',
+// '\r', '\f', '\0') before the first line (and blanks are skipped here too, to err on the side
+// of checking). std::string::npos when `data` does not start like PLY.
+size_t ply_magic_offset(const char* data, size_t size) {
+  size_t i = 0;
+  while (i < size && (data[i] == '\n' || data[i] == '\r' || data[i] == '\f' || data[i] == '\0' ||
+                      data[i] == ' ' || data[i] == '\t' || data[i] == '\v')) {
+    ++i;
+  }
+  return starts_like_ply(data + i, size - i) ? i : std::string::npos;
+}
+
 // assimp 5.2's PLY reader loops forever on some malformed headers (an "element" line without a
-// name) and reserves memory for the element counts the header claims. The header is checked
-// here first: the line structure of the PLY specification, and counts that the bytes after the
-// header can hold (every property takes at least one byte). `size` is the size of the whole
-// file, of which `data` holds the first `available` bytes.
+// name, a header with no end_header after a blank first line) and reserves memory for the element
+// counts the header claims. The header is checked here first: the line structure of the PLY
+// specification, and counts that the bytes after the header can hold (every property takes at
+// least one byte). `size` is the size of the whole file, of which `data` holds the first
+// `available` bytes. Line numbers in messages count from the magic number's line.
 void check_ply_header(const char* data, size_t available, std::uint64_t size,
                       const std::string& name) {
-  if (!starts_like_ply(data, available)) return;
+  const size_t magic = ply_magic_offset(data, available);
+  if (magic == std::string::npos) return;
+  data += magic;
+  available -= magic;
+  size = size > magic ? size - magic : 0;
   static const std::set<std::string> kTypes = {
       "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
       "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
@@ -355,15 +372,20 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
   {
+    // The PLY header, checked before assimp reads it (only the first bytes of other files).
+    constexpr size_t kProbe = 256;
     std::ifstream in(path, std::ios::binary);
-    std::string head(3, '\0');
-    in.read(head.data(), 3);
-    if (in.gcount() == 3 &&
-        starts_like_ply(head.data(), 3)) {  // the PLY header, checked before assimp reads it
-      head.resize(kMaxPlyHeader);
-      in.read(head.data() + 3, static_cast<std::streamsize>(head.size() - 3));
+    std::string head(kProbe, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(kProbe));
+    size_t got = static_cast<size_t>(in.gcount());
+    if (ply_magic_offset(head.data(), got) != std::string::npos) {
+      if (got == kProbe) {
+        head.resize(kMaxPlyHeader);
+        in.read(head.data() + kProbe, static_cast<std::streamsize>(head.size() - kProbe));
+        got += static_cast<size_t>(in.gcount());
+      }
       const auto file_size = std::filesystem::file_size(path, ec);
-      check_ply_header(head.data(), static_cast<size_t>(3 + in.gcount()), ec ? 0 : file_size, path);
+      check_ply_header(head.data(), got, ec ? 0 : file_size, path);
     }
   }
   Assimp::Importer importer;

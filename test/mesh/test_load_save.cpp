@@ -404,6 +404,24 @@ TEST(LoadMesh, MalformedPlyHeaderIsAnErrorNotAHang) {
       {"no end_header"});
 }
 
+// Found by fuzz_mesh: assimp's line reader skips blank lines before the magic number, and its PLY
+// reader then never returned on a header with no end_header; the check skips them too.
+TEST(LoadMesh, PlyHeaderAfterBlankLinesIsCheckedToo) {
+  const std::string hang =
+      "\nply\nformat ascii 2.0\nc2l ent hoh ascii 1.0\ncomment \xbe";  // the fuzzer's input
+  expect_mesh_error([&] { load_mesh_from_memory(hang.data(), hang.size(), "", "msg"); }, "msg",
+                    {"malformed PLY header, line 3", "unknown keyword 'c2l'"});
+  TempDir dir;
+  const std::string path = dir.write("blank_first.ply", "\r\n\nply\nformat ascii 1.0\nelement\n");
+  expect_mesh_error([&] { load_mesh(path); }, path, {"malformed PLY header, line 3"});
+  // A well-formed PLY after a blank line still loads.
+  const std::string ok =
+      "\nply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_EQ(load_mesh_from_memory(ok.data(), ok.size(), "ply", "ok").num_faces(), 1);
+}
+
 TEST(LoadMesh, PlyCountsBeyondTheFileAreAnError) {
   TempDir dir;
   const std::string path =
