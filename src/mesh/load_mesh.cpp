@@ -372,18 +372,13 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
   {
-    // The PLY header, checked before assimp reads it (only the first bytes of other files).
-    constexpr size_t kProbe = 256;
+    // The PLY header, checked before assimp reads it: the first kMaxPlyHeader bytes, since any
+    // number of blank lines may come before the magic number.
     std::ifstream in(path, std::ios::binary);
-    std::string head(kProbe, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(kProbe));
-    size_t got = static_cast<size_t>(in.gcount());
+    std::string head(kMaxPlyHeader, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    const auto got = static_cast<size_t>(in.gcount());
     if (ply_magic_offset(head.data(), got) != std::string::npos) {
-      if (got == kProbe) {
-        head.resize(kMaxPlyHeader);
-        in.read(head.data() + kProbe, static_cast<std::streamsize>(head.size() - kProbe));
-        got += static_cast<size_t>(in.gcount());
-      }
       const auto file_size = std::filesystem::file_size(path, ec);
       check_ply_header(head.data(), got, ec ? 0 : file_size, path);
     }

@@ -451,6 +451,8 @@ std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Poin
   return {sum, n};
 }
 
+namespace {
+
 // Calls f(d) with the signed distance d (m, along the face normal) of each vertex of x to its
 // nearest body face within search_radius; vertices with no face that near are skipped.
 template <class F>
@@ -463,6 +465,8 @@ void for_each_body_distance(const Points& x, const TriangleBVH& body_bvh, double
     f(face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point));
   }
 }
+
+}  // namespace
 
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
   double deepest = 0;

@@ -414,6 +414,8 @@ TEST(LoadMesh, PlyHeaderAfterBlankLinesIsCheckedToo) {
   TempDir dir;
   const std::string path = dir.write("blank_first.ply", "\r\n\nply\nformat ascii 1.0\nelement\n");
   expect_mesh_error([&] { load_mesh(path); }, path, {"malformed PLY header, line 3"});
+  const std::string far = dir.write("far.ply", std::string(5000, '\n') + "ply\nformat ascii 1.0\n");
+  expect_mesh_error([&] { load_mesh(far); }, far, {"malformed PLY header", "no end_header"});
   // A well-formed PLY after a blank line still loads.
   const std::string ok =
       "\nply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
