@@ -135,6 +135,15 @@ std::string tick_label(double v, double step) {
   return fmt::format("{:.2e}", v);
 }
 
+// A pixel coordinate as int, rounded; clamped to +-2^20 (far off any canvas; NaN to the low
+// end) so that the conversion is defined for any value.
+int pixel_int(double v) {
+  constexpr double kFar = 1 << 20;
+  if (!(v > -kFar)) return -(1 << 20);
+  if (v > kFar) return 1 << 20;
+  return static_cast<int>(std::lround(v));
+}
+
 // One axis: the data range mapped to pixels [p0, p1], linear or log10.
 struct Axis {
   bool log = false;
@@ -220,18 +229,18 @@ void draw_panel(Canvas& c, int ox, int oy, int pw, int ph, const PlotPanel& p) {
   for (const double y : ay.ticks()) {
     c.line(left + 1, ay.pixel(y), right, ay.pixel(y), kGrid);
     const std::string s = ay.label(y);
-    text(c, left - 6 - text_width(s, 1), static_cast<int>(ay.pixel(y)) - 3, s, 1, kText);
+    text(c, left - 6 - text_width(s, 1), pixel_int(ay.pixel(y)) - 3, s, 1, kText);
   }
   for (const double x : ax.ticks()) {
     if (ax.log) c.line(ax.pixel(x), top, ax.pixel(x), bottom - 1, kGrid);
     c.line(ax.pixel(x), bottom, ax.pixel(x), bottom + 4, kAxis);
     const std::string s = ax.label(x);
-    text(c, static_cast<int>(ax.pixel(x)) - text_width(s, 1) / 2, bottom + 8, s, 1, kText);
+    text(c, pixel_int(ax.pixel(x)) - text_width(s, 1) / 2, bottom + 8, s, 1, kText);
   }
   for (const auto& [x, label] : p.x_marks) {
     const double u = ax.unit(x);
     if (std::isnan(u)) continue;
-    const int px = static_cast<int>(std::lround(ax.pixel(u)));
+    const int px = pixel_int(ax.pixel(u));
     for (int y = top; y < bottom; y += 6) c.line(px, y, px, std::min(y + 3, bottom - 1), kMark);
     text(c, px + 3, top + 2, label, 1, kMark);
   }
@@ -242,8 +251,7 @@ void draw_panel(Canvas& c, int ox, int oy, int pw, int ph, const PlotPanel& p) {
     for (size_t i = 0; i < n; ++i) {
       const double u = ax.unit(p.x[i]), v = ay.unit(p.y[i]);
       if (std::isnan(u) || std::isnan(v)) continue;
-      const int sx = static_cast<int>(std::lround(ax.pixel(u))),
-                sy = static_cast<int>(std::lround(ay.pixel(v)));
+      const int sx = pixel_int(ax.pixel(u)), sy = pixel_int(ay.pixel(v));
       const auto& color = kPalette[i % kPalette.size()];
       for (int dy = -3; dy <= 3; ++dy) {
         for (int dx = -3; dx <= 3; ++dx) c.set(sx + dx, sy + dy, color);
