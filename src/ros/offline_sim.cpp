@@ -38,9 +38,9 @@ struct GarmentStats {
   long steps = 0, nan_steps = 0, unconverged = 0;
   long fallback_steps = 0, asleep_steps = 0;  // network steps Newton replaced; rest switch
   double iterations = 0, max_iterations = 0, seconds = 0;
-  double max_penetration = 0, max_strain = 0, worst_relative_residual = 0;
-  double max_stretch = 0, max_compression = 0;
-  double energy = 0, gradient_norm = 0;  // sums over the steps (J, J/m)
+  double max_penetration = 0, worst_relative_residual = 0;
+  double max_stretch = 0, max_compression = 0;  // max |l/l_rest - 1| is the larger of the two
+  double energy = 0, gradient_norm = 0;         // sums over the steps (J, J/m)
   void add(const GarmentStepReport& r) {
     energy += r.newton.energy.total();
     gradient_norm += r.newton.gradient_norm;
@@ -53,7 +53,6 @@ struct GarmentStats {
     max_iterations = std::max(max_iterations, double(r.newton.iterations));
     seconds += r.newton.seconds;
     max_penetration = std::max(max_penetration, r.max_penetration);
-    max_strain = std::max(max_strain, r.max_edge_strain);
     max_stretch = std::max(max_stretch, r.max_edge_stretch);
     max_compression = std::max(max_compression, r.max_edge_compression);
     if (r.newton.initial_gradient_norm > 0) {
@@ -157,7 +156,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
            {"mean_step_ms", ms},
            {"mean_energy_j", s.steps ? s.energy / s.steps : 0.0},
            {"max_penetration_m", s.max_penetration},
-           {"max_edge_strain", s.max_strain},
+           {"max_edge_strain", std::max(s.max_stretch, s.max_compression)},
            {"max_edge_stretch", s.max_stretch},
            {"max_edge_compression", s.max_compression},
            {"nan_steps", s.nan_steps},
