@@ -13,9 +13,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
-#include <set>
-#include <sstream>
 #include <string>
 #include <system_error>
 #include <unordered_map>
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "hood_cloth/mesh/mesh.h"
+#include "read_ply.h"
 
 namespace hood_cloth {
 namespace {
@@ -43,8 +43,8 @@ struct CellHash {
 };
 
 /// Appends the triangles of every mesh under `node`, transformed to the scene root frame.
-/// Indices are checked: assimp's readers do not all check them (a PLY face naming vertex 20 of
-/// 4 came through), and aiProcess_ValidateDataStructure may not catch every case.
+/// Indices are checked: assimp's readers do not all check them (its PLY reader let a face naming
+/// vertex 20 of 4 through), and aiProcess_ValidateDataStructure may not catch every case.
 void collect(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d& parent,
              const std::string& name, std::vector<Vec3>& vertices,
              std::vector<std::array<int, 3>>& triangles) {
@@ -170,110 +170,6 @@ int weld_vertices(TriMesh& mesh, double tolerance) {
 
 namespace {
 
-// Whether `data` starts with assimp's PLY magic number: "ply" in any case.
-bool starts_like_ply(const char* data, size_t size) {
-  return size >= 3 && std::tolower(data[0] & 0xff) == 'p' && std::tolower(data[1] & 0xff) == 'l' &&
-         std::tolower(data[2] & 0xff) == 'y';
-}
-
-// Where the magic number of a PLY file is for assimp: its line reader skips line ends ('\n',
-// '\r', '\f', '\0') before the first line (and blanks are skipped here too, to err on the side
-// of checking). std::string::npos when `data` does not start like PLY.
-size_t ply_magic_offset(const char* data, size_t size) {
-  size_t i = 0;
-  while (i < size && (data[i] == '\n' || data[i] == '\r' || data[i] == '\f' || data[i] == '\0' ||
-                      data[i] == ' ' || data[i] == '\t' || data[i] == '\v')) {
-    ++i;
-  }
-  return starts_like_ply(data + i, size - i) ? i : std::string::npos;
-}
-
-// assimp 5.2's PLY reader loops forever on some malformed headers (an "element" line without a
-// name, a header with no end_header after a blank first line) and reserves memory for the element
-// counts the header claims. The header is checked here first: the line structure of the PLY
-// specification, and counts that the bytes after the header can hold (every property takes at
-// least one byte). `size` is the size of the whole file, of which `data` holds the first
-// `available` bytes. Line numbers in messages count from the magic number's line.
-void check_ply_header(const char* data, size_t available, std::uint64_t size,
-                      const std::string& name) {
-  const size_t magic = ply_magic_offset(data, available);
-  if (magic == std::string::npos) return;
-  data += magic;
-  available -= magic;
-  size = size > magic ? size - magic : 0;
-  static const std::set<std::string> kTypes = {
-      "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
-      "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
-  struct Element {
-    std::string name;
-    std::uint64_t count = 0;
-    std::uint64_t properties = 0;
-  };
-  std::vector<Element> elements;
-  size_t pos = 0;
-  int line_number = 0;
-  bool format = false;
-  const auto bad = [&](const std::string& why) {
-    fail(name, fmt::format("malformed PLY header, line {}: {}", line_number, why));
-  };
-  while (true) {
-    if (pos >= available) {
-      line_number = 0;
-      bad(fmt::format("no end_header in the first {} bytes", available));
-    }
-    const char* end = static_cast<const char*>(std::memchr(data + pos, '\n', available - pos));
-    const size_t stop = end != nullptr ? static_cast<size_t>(end - data) : available;
-    std::istringstream line(std::string(data + pos, stop - pos));
-    pos = stop + 1;
-    ++line_number;
-    std::vector<std::string> words;
-    for (std::string w; line >> w;) words.push_back(w);
-    if (line_number == 1) {
-      if (words.size() != 1 || !starts_like_ply(words[0].data(), words[0].size())) {
-        bad("the first line must be 'ply'");
-      }
-      continue;
-    }
-    if (words.empty()) continue;
-    const std::string& key = words[0];
-    if (key == "comment" || key == "obj_info") continue;
-    if (key == "end_header") break;
-    if (key == "format") {
-      if (words.size() != 3 || (words[1] != "ascii" && words[1] != "binary_little_endian" &&
-                                words[1] != "binary_big_endian")) {
-        bad("expected 'format ascii|binary_little_endian|binary_big_endian VERSION'");
-      }
-      format = true;
-    } else if (key == "element") {
-      if (words.size() != 3 || words[2].empty() || words[2].size() > 18 ||
-          !std::all_of(words[2].begin(), words[2].end(),
-                       [](char c) { return c >= '0' && c <= '9'; })) {
-        bad("expected 'element NAME COUNT'");
-      }
-      elements.push_back({words[1], std::stoull(words[2]), 0});
-    } else if (key == "property") {
-      if (elements.empty()) bad("a property before any element");
-      const bool list = words.size() == 5 && words[1] == "list" && kTypes.count(words[2]) &&
-                        kTypes.count(words[3]);
-      if (!list && (words.size() != 3 || !kTypes.count(words[1]))) {
-        bad("expected 'property TYPE NAME' or 'property list TYPE TYPE NAME'");
-      }
-      ++elements.back().properties;
-    } else {
-      bad(fmt::format("unknown keyword '{}'", key));
-    }
-  }
-  if (!format) fail(name, "malformed PLY header: no format line");
-  const std::uint64_t body = size > pos ? size - pos : 0;
-  for (const Element& e : elements) {
-    if (e.properties > 0 && e.count > body / e.properties) {
-      fail(name, fmt::format("the PLY header declares {} '{}' elements of {} properties, more "
-                             "than the {} bytes after it can hold",
-                             e.count, e.name, e.properties, body));
-    }
-  }
-}
-
 void check_options(const std::string& name, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0.0) {
     fail(name, fmt::format("scale must be finite and > 0, got {}", options.scale));
@@ -289,9 +185,6 @@ void configure(Assimp::Importer& importer) {
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
 }
 
-// The longest PLY header checked in a file (bytes).
-constexpr size_t kMaxPlyHeader = 1 << 20;
-
 // Reading: ValidateDataStructure rejects, among others, face indices out of range, which a
 // reader may let through and the later steps would follow.
 constexpr unsigned kReadFlags = aiProcess_ValidateDataStructure;
@@ -300,10 +193,10 @@ constexpr unsigned kReadFlags = aiProcess_ValidateDataStructure;
 constexpr unsigned kPostProcessFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices;
 
 /// Post-processes a scene assimp has read. assimp 5.2's readers can leave faces of no indices
-/// (a malformed PLY face list) and flag polygons that are not there; its Triangulate step then
-/// fails an assertion that aborts the process. So faces without indices are an error (MeshError
-/// naming `name`) and each mesh's primitive types are recomputed from its faces first. Returns
-/// null (the reason in the importer) when post-processing fails.
+/// (its PLY reader did on a malformed face list) and flag polygons that are not there; its
+/// Triangulate step then fails an assertion that aborts the process. So faces without indices are
+/// an error (MeshError naming `name`) and each mesh's primitive types are recomputed from its faces
+/// first. Returns null (the reason in the importer) when post-processing fails.
 const aiScene* post_process(Assimp::Importer& importer, const std::string& name) {
   // The scene belongs to the importer, which hands it out const only to keep callers from
   // freeing it; editing its flags in place is how post-processing steps work too.
@@ -325,14 +218,11 @@ const aiScene* post_process(Assimp::Importer& importer, const std::string& name)
   return importer.ApplyPostProcessing(kPostProcessFlags);
 }
 
-/// The triangles of a parsed scene, welded and (with options.validate) validated as `name`.
-TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
-                        const MeshLoadOptions& options) {
-  std::vector<Vec3> vertices;
-  std::vector<std::array<int, 3>> triangles;
-  if (scene.mRootNode != nullptr) {
-    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), name, vertices, triangles);
-  }
+/// `vertices` (file units) and `triangles` as a mesh: scaled, welded and (with
+/// options.validate) validated as `name`.
+TriMesh finish_mesh(const std::vector<Vec3>& vertices,
+                    const std::vector<std::array<int, 3>>& triangles, const std::string& name,
+                    const MeshLoadOptions& options) {
   if (triangles.empty()) {
     fail(name, "no triangles in the file (points and lines are ignored)");
   }
@@ -363,6 +253,29 @@ TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
   return mesh;
 }
 
+/// The triangles of a parsed scene, as finish_mesh() makes them.
+TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
+                        const MeshLoadOptions& options) {
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  if (scene.mRootNode != nullptr) {
+    collect(scene, *scene.mRootNode, Eigen::Matrix4d::Identity(), name, vertices, triangles);
+  }
+  return finish_mesh(vertices, triangles, name, options);
+}
+
+/// A PLY file held in memory, read by read_ply() (not assimp: see read_ply.h).
+TriMesh mesh_from_ply(const char* data, size_t size, const std::string& name,
+                      const MeshLoadOptions& options) {
+  const detail::PlyTriangles ply = detail::read_ply(data, size, name);
+  return finish_mesh(ply.vertices, ply.triangles, name, options);
+}
+
+bool is_ply_hint(const std::string& extension) {
+  return extension.size() == 3 && std::tolower(extension[0] & 0xff) == 'p' &&
+         std::tolower(extension[1] & 0xff) == 'l' && std::tolower(extension[2] & 0xff) == 'y';
+}
+
 }  // namespace
 
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
@@ -372,15 +285,25 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
   {
-    // The PLY header, checked before assimp reads it: the first kMaxPlyHeader bytes, since any
-    // number of blank lines may come before the magic number.
+    // A PLY file (by its magic number, or by its extension) is read whole by read_ply(). Only
+    // the leading blank bytes are read to tell.
     std::ifstream in(path, std::ios::binary);
-    std::string head(kMaxPlyHeader, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    const auto got = static_cast<size_t>(in.gcount());
-    if (ply_magic_offset(head.data(), got) != std::string::npos) {
-      const auto file_size = std::filesystem::file_size(path, ec);
-      check_ply_header(head.data(), got, ec ? 0 : file_size, path);
+    std::string bytes;
+    size_t blanks = 0;
+    constexpr size_t kChunk = 4096;
+    while (in && bytes.size() - blanks < 3) {
+      const size_t old = bytes.size();
+      bytes.resize(old + kChunk);
+      in.read(bytes.data() + old, static_cast<std::streamsize>(kChunk));
+      bytes.resize(old + static_cast<size_t>(in.gcount()));
+      while (blanks < bytes.size() && detail::is_ply_leading_blank(bytes[blanks])) ++blanks;
+    }
+    const std::string extension = std::filesystem::path(path).extension().string();
+    if (detail::ply_magic_offset(bytes.data(), bytes.size()) != std::string::npos ||
+        (extension.size() > 1 && is_ply_hint(extension.substr(1)))) {
+      bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      if (in.bad()) fail(path, "cannot read the file");
+      return mesh_from_ply(bytes.data(), bytes.size(), path, options);
     }
   }
   Assimp::Importer importer;
@@ -401,7 +324,10 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
     fail(name,
          fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
   }
-  check_ply_header(static_cast<const char*>(data), size, size, name);
+  const char* bytes = static_cast<const char*>(data);
+  if (detail::ply_magic_offset(bytes, size) != std::string::npos || is_ply_hint(format)) {
+    return mesh_from_ply(bytes, size, name, options);
+  }
   Assimp::Importer importer;
   configure(importer);
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());

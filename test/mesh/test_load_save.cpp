@@ -450,18 +450,30 @@ TEST(LoadMesh, FaceIndexOutOfRangeIsAnError) {
                     {});
 }
 
-// Found by fuzz_mesh: for this PLY (a vertical tab joins two vertex lines) assimp's reader
-// left a face of no indices flagged as a polygon, and its Triangulate step failed an assertion
-// that aborted the process.
+// Found by fuzz_mesh: for this PLY (a vertical tab joins two vertex lines, the third coordinate
+// is called 'h') assimp's reader left a face of no indices flagged as a polygon, and its
+// Triangulate step failed an assertion that aborted the process. PLY is read by read_ply() now;
+// the guard on faces of no indices stays for the formats assimp reads.
 TEST(LoadMesh, MisflaggedPolygonsDoNotAbort) {
   TempDir dir;
-  const std::string path =
-      dir.write("misflagged.ply",
-                "ply\nformat ascii 1.0\ncomment hood_cloth\nelement vertex 1\nproperty double x\n"
-                "property double y\nproperty double h\nelement face 1\n"
-                "property list uchar int vertex_indices\nend_header\n0 0 0\v0.8 0 0\n0.5 0.5 0\n"
-                "0 0.5 0\n3 0 1 2\n3 0 2 3\n");
-  expect_mesh_error([&] { load_mesh(path); }, path, {"face 0 of mesh 0 has no vertex indices"});
+  const std::string body =
+      "property list uchar int vertex_indices\nend_header\n0 0 0\v0.8 0 0\n0.5 0.5 0\n"
+      "0 0.5 0\n3 0 1 2\n3 0 2 3\n";
+  const std::string path = dir.write("misflagged.ply",
+                                     "ply\nformat ascii 1.0\ncomment hood_cloth\nelement vertex 1\n"
+                                     "property double x\nproperty double y\nproperty double h\n"
+                                     "element face 1\n" +
+                                         body);
+  expect_mesh_error([&] { load_mesh(path); }, path, {"vertex element has no property 'z'"});
+  const std::string with_z =
+      dir.write("misflagged_z.ply",
+                "ply\nformat ascii 1.0\ncomment hood_cloth\nelement vertex 1\n"
+                "property double x\nproperty double y\nproperty double z\n"
+                "element face 1\n" +
+                    body);
+  expect_mesh_error([&] { load_mesh(with_z); }, with_z,
+                    {"malformed PLY body, line 11 ('face' element 0)",
+                     "length of list 'vertex_indices' is not a non-negative integer: '0.8'"});
 }
 
 TEST(LoadMeshFromMemory, ReadsWhatLoadMeshReads) {
