@@ -89,3 +89,7 @@ clearance:
        obstacles: [pelvis, abdomen, left_thigh]}
     - {joint: right_shoulder_abduction, links: [right_forearm, right_hand],
        obstacles: [pelvis, abdomen, right_thigh]}
+    - {joint: left_shoulder_abduction, links: [left_upper_arm], obstacles: [chest, abdomen],
+       ignore_within: 0.10, margin: 0.015}
+    - {joint: right_shoulder_abduction, links: [right_upper_arm], obstacles: [chest, abdomen],
+       ignore_within: 0.10, margin: 0.015}

@@ -22,13 +22,22 @@ std::string rule_name(const ClearanceRule& rule) {
 class ClearanceQuery {
  public:
   ClearanceQuery(const BodyModel& body, const std::vector<std::string>& links,
-                 const std::vector<std::string>& obstacles, const std::string& what)
+                 const std::vector<std::string>& obstacles, double ignore_within,
+                 const std::string& what)
       : body_(body) {
     for (const std::string& name : links) {
       const int link = link_with_mesh(name, what);
       for (int v = 0; v < body.num_vertices(); ++v) {
-        if (body.vertex_link()[static_cast<size_t>(v)] == link) moving_.emplace_back(link, v);
+        // Local vertices are in their link's frame, whose origin is the joint it hangs from.
+        if (body.vertex_link()[static_cast<size_t>(v)] == link &&
+            body.local_vertices().row(v).norm() >= ignore_within) {
+          moving_.emplace_back(link, v);
+        }
       }
+    }
+    if (moving_.empty()) {
+      throw Error(fmt::format("{}: no vertex of the links is {} m or more from its joint", what,
+                              ignore_within));
     }
     for (const std::string& name : obstacles) {
       const int link = link_with_mesh(name, what);
@@ -114,6 +123,11 @@ void validate(const ClearanceConfig& config) {
       throw Error(fmt::format("{}: direction must be 1 or -1", rule_name(rule)));
     if (rule.links.empty() || rule.obstacles.empty())
       throw Error(fmt::format("{}: links and obstacles must not be empty", rule_name(rule)));
+    if (!(rule.ignore_within >= 0) || !std::isfinite(rule.ignore_within))
+      throw Error(fmt::format("{}: ignore_within {} m must be finite and >= 0", rule_name(rule),
+                              rule.ignore_within));
+    if (std::isinf(rule.margin))
+      throw Error(fmt::format("{}: margin {} is not finite", rule_name(rule), rule.margin));
   }
 }
 
@@ -151,8 +165,8 @@ double least_correction(Clear&& clear, double margin, double c_max) {
 
 double link_clearance(const BodyModel& body, const std::vector<std::string>& links,
                       const std::vector<std::string>& obstacles, const Eigen::VectorXd& q,
-                      const Isometry& root) {
-  ClearanceQuery query(body, links, obstacles, "link_clearance");
+                      const Isometry& root, double ignore_within) {
+  ClearanceQuery query(body, links, obstacles, ignore_within, "link_clearance");
   return query(q, root);
 }
 
@@ -189,7 +203,8 @@ std::vector<ClearanceStats> keep_links_clear(const BodyModel& body, const Cleara
     }
     const auto column = static_cast<Eigen::Index>(in_motion - motion.joint_names.begin());
     const BodyJoint& limits = body.joints()[static_cast<size_t>(joint)];
-    ClearanceQuery clear(body, rule.links, rule.obstacles, what);
+    ClearanceQuery clear(body, rule.links, rule.obstacles, rule.ignore_within, what);
+    const double margin = std::isnan(rule.margin) ? config.margin : rule.margin;
 
     ClearanceStats stats;
     stats.joint = rule.joint;
@@ -206,7 +221,7 @@ std::vector<ClearanceStats> keep_links_clear(const BodyModel& body, const Cleara
         return clear(q, root);
       };
       stats.min_clearance_before = std::min(stats.min_clearance_before, at(0.0));
-      need[static_cast<size_t>(f)] = least_correction(at, config.margin, c_max);
+      need[static_cast<size_t>(f)] = least_correction(at, margin, c_max);
     }
     // Running maximum, then moving average, both over +-half frames: the result is at least
     // each frame's own need (every window that averages frame f holds a maximum over f).

@@ -162,7 +162,8 @@ std::vector<std::string> names(const MapReader& r, const YAML::Node& parent, con
   return out;
 }
 
-// clearance: {margin, smoothing, max_angle, rules: [{joint, direction, links, obstacles}]}
+// clearance: {margin, smoothing, max_angle,
+//             rules: [{joint, direction, links, obstacles, ignore_within, margin}]}
 void read_clearance(const MapReader& r, const YAML::Node& c, ClearanceConfig& out) {
   r.require_map(c, "clearance");
   r.check_keys(c, {"margin", "smoothing", "max_angle", "rules"}, "clearance");
@@ -175,7 +176,8 @@ void read_clearance(const MapReader& r, const YAML::Node& c, ClearanceConfig& ou
   if (!rules || !rules.IsSequence()) r.fail(c, "clearance: 'rules' must be a list");
   for (const auto& n : rules) {
     r.require_map(n, "a clearance rule");
-    r.check_keys(n, {"joint", "direction", "links", "obstacles"}, "a clearance rule");
+    r.check_keys(n, {"joint", "direction", "links", "obstacles", "ignore_within", "margin"},
+                 "a clearance rule");
     ClearanceRule rule;
     rule.line = r.line(n);
     rule.joint = r.text(n, "joint", "a clearance rule", true);
@@ -187,6 +189,12 @@ void read_clearance(const MapReader& r, const YAML::Node& c, ClearanceConfig& ou
     }
     rule.links = names(r, n, "links", what);
     rule.obstacles = names(r, n, "obstacles", what);
+    if (n["ignore_within"]) {
+      rule.ignore_within = r.number(n["ignore_within"], what + " ignore_within");
+      if (!(rule.ignore_within >= 0))
+        r.fail(n["ignore_within"], what + ": ignore_within must be >= 0 (m)");
+    }
+    if (n["margin"]) rule.margin = r.number(n["margin"], what + " margin");
     out.rules.push_back(rule);
   }
 }

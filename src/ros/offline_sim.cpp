@@ -91,6 +91,36 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   BodyFrame next;
   const auto body_at = [&](double t, BodyFrame& out) { inputs.body_at(t, out); };
 
+  // Written beside its name and renamed when complete, like the bag and the summary.
+  std::ofstream steps_csv;
+  const std::string steps_tmp = options.steps_csv + ".partial";
+  if (!options.steps_csv.empty()) {
+    if (fs::path(options.steps_csv).has_parent_path())
+      fs::create_directories(fs::path(options.steps_csv).parent_path());
+    steps_csv.open(steps_tmp);
+    if (!steps_csv) throw Error(fmt::format("{}: cannot write the steps CSV", steps_tmp));
+    steps_csv << "step,time_s,garment,newton_iterations,converged,relative_residual,energy_j,"
+                 "max_stretch,stretch_v0,stretch_v1,max_compression,max_penetration_mm,"
+                 "deepest_vertex,finite,asleep,fallback\n";
+  }
+  const auto write_steps = [&] {
+    for (size_t g = 0; g < model.garments.size() && steps_csv.is_open(); ++g) {
+      const GarmentStepReport& r = state.last_reports[g];
+      const auto& edges = model.garments[g].cloth.topology.edges;
+      const bool edge = r.stretch_edge >= 0 && static_cast<size_t>(r.stretch_edge) < edges.size();
+      const double residual = r.newton.initial_gradient_norm > 0
+                                  ? r.newton.gradient_norm / r.newton.initial_gradient_norm
+                                  : 0.0;
+      steps_csv << fmt::format(
+          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d}\n",
+          state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
+          residual, r.newton.energy.total(), r.max_edge_stretch,
+          edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
+          edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
+          1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback);
+    }
+  };
+
   // Steps are taken at the scene's dt; each input frame is answered with the state at its own
   // time, interpolated between the two steps around it when the rates differ.
   const double dt = config.dt;
@@ -98,6 +128,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   for (int i = 0; i < total; ++i) {
     if (options.stop && *options.stop) {
       // The writer's destructor removes the partial bag; nothing earlier is touched.
+      if (steps_csv.is_open()) {
+        steps_csv.close();
+        fs::remove(steps_tmp);
+      }
       if (options.progress) std::fprintf(stderr, "\n");
       fmt::print(stderr, "stopped after {} of {} input frames: {} left as it was\n", i, total,
                  options.output);
@@ -110,6 +144,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       next.time = state.time + dt;
       sim.step(state, next);
       for (size_t g = 0; g < stats.size(); ++g) stats[g].add(state.last_reports[g]);
+      write_steps();
     }
     const double span = state.time - previous.time;
     const double w = span > 0 ? std::clamp((t_in - previous.time) / span, 0.0, 1.0) : 1.0;
@@ -124,6 +159,11 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     }
   }
   writer.close();
+  if (steps_csv.is_open()) {
+    steps_csv.close();
+    if (!steps_csv) throw Error(fmt::format("{}: writing the steps CSV failed", steps_tmp));
+    fs::rename(steps_tmp, options.steps_csv);
+  }
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
 
   nlohmann::json summary;

@@ -326,10 +326,14 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       report.max_edge_strain = strain.max();
       report.max_edge_stretch = strain.stretch;
       report.max_edge_compression = strain.compression;
-      report.max_penetration =
+      report.stretch_edge = strain.stretch_edge;
+      const Penetration deepest =
           has_body && report.finite
-              ? max_penetration(w.x_next, bvh_next_, model_.config.physics.contact_search_radius)
-              : (report.finite ? 0.0 : kInf);
+              ? deepest_penetration(w.x_next, bvh_next_,
+                                    model_.config.physics.contact_search_radius)
+              : Penetration{report.finite ? 0.0 : kInf, -1};
+      report.max_penetration = deepest.depth;
+      report.deepest_vertex = deepest.vertex;
     };
     measure();
     report.fallback = false;
@@ -425,12 +429,20 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
 
 EdgeStrain edge_strain(const ClothModel& cloth, const Points& x) {
   EdgeStrain worst;
-  for (const auto& e : cloth.topology.edges) {
+  const auto& edges = cloth.topology.edges;
+  for (size_t k = 0; k < edges.size(); ++k) {
+    const auto& e = edges[k];
     const double rest = (cloth.rest.row(e.v0) - cloth.rest.row(e.v1)).norm();
     if (!(rest > 0)) continue;
     const double ratio = (x.row(e.v0) - x.row(e.v1)).norm() / rest;
-    worst.stretch = std::max(worst.stretch, ratio - 1.0);
-    worst.compression = std::max(worst.compression, 1.0 - ratio);
+    if (ratio - 1.0 > worst.stretch) {
+      worst.stretch = ratio - 1.0;
+      worst.stretch_edge = static_cast<int>(k);
+    }
+    if (1.0 - ratio > worst.compression) {
+      worst.compression = 1.0 - ratio;
+      worst.compression_edge = static_cast<int>(k);
+    }
   }
   return worst;
 }
@@ -453,8 +465,8 @@ std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Poin
 
 namespace {
 
-// Calls f(d) with the signed distance d (m, along the face normal) of each vertex of x to its
-// nearest body face within search_radius; vertices with no face that near are skipped.
+// Calls f(d, v) with the signed distance d (m, along the face normal) of each vertex v of x to
+// its nearest body face within search_radius; vertices with no face that near are skipped.
 template <class F>
 void for_each_body_distance(const Points& x, const TriangleBVH& body_bvh, double search_radius,
                             F&& f) {
@@ -462,22 +474,30 @@ void for_each_body_distance(const Points& x, const TriangleBVH& body_bvh, double
     const Vec3 p = x.row(v).transpose();
     const NearestFace nf = body_bvh.nearest(p, search_radius);
     if (nf.face < 0) continue;
-    f(face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point));
+    f(face_normal(body_bvh.vertices(), body_bvh.faces(), nf.face).dot(p - nf.point),
+      static_cast<int>(v));
   }
 }
 
 }  // namespace
 
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
-  double deepest = 0;
-  for_each_body_distance(x, body_bvh, search_radius,
-                         [&](double d) { deepest = std::max(deepest, -d); });
+  return deepest_penetration(x, body_bvh, search_radius).depth;
+}
+
+Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh,
+                                double search_radius) {
+  Penetration deepest;
+  for_each_body_distance(x, body_bvh, search_radius, [&](double d, int v) {
+    if (-d > deepest.depth) deepest = {-d, v};
+  });
   return deepest;
 }
 
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
   int inside = 0;
-  for_each_body_distance(x, body_bvh, search_radius, [&](double d) { inside += d < 0 ? 1 : 0; });
+  for_each_body_distance(x, body_bvh, search_radius,
+                         [&](double d, int) { inside += d < 0 ? 1 : 0; });
   return inside;
 }
 

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   app.add_option("--frames-motion", o.frames_motion, "bag with /tf of the scene's frames");
   app.add_option("-o,--output", o.output, "garment bag to write")->required();
   app.add_option("-s,--summary", o.summary, "JSON summary to write");
+  app.add_option("--steps-csv", o.steps_csv,
+                 "CSV of every step of every garment (worst edge, deepest vertex, iterations)");
   app.add_option("-n,--max-frames", o.max_frames, "stop after this many input frames");
   app.add_option("--solver", o.solver, "newton | network (default: the scene's solver.type)")
       ->check(CLI::IsMember({"newton", "network"}));

@@ -110,6 +110,34 @@ TEST(Clearance, TurnsTheArmOutOnlyWhereItIsTooCloseAndSmoothly) {
   EXPECT_LT(worst_jerk_after, 0.05) << "before " << worst_jerk_before;
 }
 
+// An upper arm always meets the chest at the shoulder: ignore_within tests only the part of the
+// link farther from its joint than that.
+TEST(Clearance, IgnoreWithinTestsOnlyTheLinkFarFromItsJoint) {
+  testing::TempDir dir;
+  const BodyModel body = arm_and_torso(dir);
+  const auto at = [&](double angle, double ignore_within) {
+    return link_clearance(body, {"arm"}, {"torso"}, Eigen::VectorXd::Constant(1, angle),
+                          Isometry::Identity(), ignore_within);
+  };
+  // Turned out by 0.2 rad the inner top edge, at the shoulder, stays 2 cm from the torso; the
+  // arm's vertices 0.3 m or more down (its corners 0.4 m down, y >= 0.2 - 0.03 cos 0.2 + 0.3 sin
+  // 0.2 = 0.23) are 8 cm or more away.
+  EXPECT_LT(at(0.2, 0.0), 0.025);
+  EXPECT_GT(at(0.2, 0.3), 0.079);
+  EXPECT_THROW(at(0.0, 0.5), Error);  // no vertex of the 0.4 m arm is 0.5 m from the shoulder
+
+  // A rule's own margin: kept 5 cm out of the torso below 0.3 m, while the config's is 1 cm.
+  ClearanceConfig config = arm_rule();
+  config.rules[0].ignore_within = 0.3;
+  config.rules[0].margin = 0.05;
+  JointMotion motion = swing();
+  const std::vector<ClearanceStats> stats = keep_links_clear(body, config, motion);
+  EXPECT_GE(stats[0].min_clearance_after, 0.05 - 1e-3);
+  for (const auto& p : motion.positions) EXPECT_GE(at(p[0], 0.3), 0.05 - 1e-3);
+  config.rules[0].ignore_within = -0.1;
+  EXPECT_THROW(keep_links_clear(body, config, motion), Error);
+}
+
 TEST(Clearance, AJointLimitStopsTheCorrectionAndSaysSo) {
   testing::TempDir dir;
   const BodyModel body = arm_and_torso(dir, -0.1);  // the arm cannot turn out past -0.1 rad
@@ -156,7 +184,7 @@ TEST(Clearance, ReadFromTheRetargetingMap) {
       head +
           "clearance:\n  margin: 0.02\n  smoothing: 0.1\n  rules:\n"
           "    - {joint: left_shoulder_abduction, direction: -1, links: [left_hand],\n"
-          "       obstacles: [pelvis, left_thigh]}\n",
+          "       obstacles: [pelvis, left_thigh], ignore_within: 0.12, margin: 0.03}\n",
       "test.yaml");
   ASSERT_EQ(map.clearance.rules.size(), 1u);
   EXPECT_EQ(map.clearance.margin, 0.02);
@@ -165,6 +193,8 @@ TEST(Clearance, ReadFromTheRetargetingMap) {
   EXPECT_EQ(map.clearance.rules[0].direction, -1.0);
   EXPECT_EQ(map.clearance.rules[0].obstacles.size(), 2u);
   EXPECT_EQ(map.clearance.rules[0].line, 8);
+  EXPECT_EQ(map.clearance.rules[0].ignore_within, 0.12);
+  EXPECT_EQ(map.clearance.rules[0].margin, 0.03);
   try {
     RetargetMap::from_yaml_string(
         head + "clearance:\n  rules:\n    - {joint: a, links: [b], obstacle: [c]}\n", "test.yaml");

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "hood_cloth/mocap/clearance.h"
 #include "hood_cloth/mocap/posed_body.h"
 #include "mocap_test_util.h"
 
@@ -417,6 +418,34 @@ TEST_P(CmuClip, StaysWithinLimitsWithFeetNearTheFloor) {
                          : link.find("hand") != std::string::npos ? 30
                                                                   : 5;
     EXPECT_LT(run.stats.bone_mean_misfit[b] * 180 / kPi, limit) << file << " " << link;
+  }
+}
+
+// The bundled map's clearance rules on the real clips, as hood_bvh_to_bag applies them: the
+// forearms and hands end 1 cm outside the pelvis, abdomen and thighs, the upper arms 1.5 cm
+// outside the chest and abdomen below 10 cm from the shoulder, where the tube top's hem is
+// pinned 1 cm off the chest (each was up to 8 mm inside). The one contact left as captured:
+// 131_01's kneel rests the right forearm on the raised right thigh.
+TEST_P(CmuClip, ClearanceRulesKeepTheArmsOutOfTheTorso) {
+  const std::string& file = GetParam().first;
+  JointMotion motion = cmu_run(file).motion;
+  const RetargetMap map =
+      RetargetMap::from_yaml_file(mocap_test::source_file("config/retarget/mannequin_cmu.yaml"));
+  ASSERT_EQ(map.clearance.rules.size(), 4u);
+  const std::vector<ClearanceStats> stats =
+      keep_links_clear(mocap_test::mannequin_body(), map.clearance, motion);
+  ASSERT_EQ(stats.size(), 4u);
+  for (size_t r = 0; r < stats.size(); ++r) {
+    const ClearanceRule& rule = map.clearance.rules[r];
+    const double margin = std::isnan(rule.margin) ? map.clearance.margin : rule.margin;
+    EXPECT_GT(stats[r].frames_corrected, 0) << file << " rule " << r;
+    EXPECT_LT(stats[r].max_correction, map.clearance.max_angle + 1e-9) << file << " rule " << r;
+    if (file == "cmu_131_01_walk.bvh" && rule.joint == "right_shoulder_abduction" &&
+        rule.links[0] == "right_forearm") {
+      EXPECT_GT(stats[r].min_clearance_after, stats[r].min_clearance_before) << file;
+      continue;
+    }
+    EXPECT_GE(stats[r].min_clearance_after, margin - 1e-3) << file << " rule " << r;
   }
 }
 

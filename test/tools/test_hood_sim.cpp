@@ -1,6 +1,7 @@
 // The offline command, as a user runs it: the real hood_sim executable on a small scene whose
 // frames bag the test writes. One garment message per input frame with the input stamps; a run
 // that is stopped (SIGTERM) or killed (SIGKILL) mid-way leaves the earlier output untouched.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -8,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -87,6 +89,23 @@ TEST(HoodSim, WritesOneGarmentMessagePerInputFrameWithTheInputStamps) {
   }
   EXPECT_NE(slurp(summary).find("\"input_frames\": 45"), std::string::npos) << slurp(summary);
   EXPECT_FALSE(fs::exists(out + ".partial"));
+  // --steps-csv: a header and one row per step of the garment, renamed into place when complete.
+  const std::string steps = s.dir.file("steps.csv");
+  ASSERT_EQ(s.run({"-o", out, "--steps-csv", steps}), 0);
+  EXPECT_FALSE(fs::exists(steps + ".partial"));
+  std::istringstream csv(slurp(steps));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("step,time_s,garment,newton_iterations,converged,", 0), 0u) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    EXPECT_EQ(line.rfind(std::to_string(rows) + ",", 0), 0u) << line;
+    EXPECT_NE(line.find(",cloth,"), std::string::npos) << line;
+  }
+  EXPECT_NE(slurp(summary).find(fmt::format("\"steps\": {}", rows)), std::string::npos)
+      << rows << " rows\n"
+      << slurp(summary);
   // --max-frames cuts the run, still one message per frame answered.
   ASSERT_EQ(s.run({"-o", out, "-n", "7"}), 0);
   EXPECT_EQ(read_garment_bag(out).size(), 7u);

@@ -5,6 +5,7 @@
 // links `margin` outside its obstacle links, smoothed over time so the correction adds no jerk.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,12 @@ struct ClearanceRule {
   double direction = 1.0;
   std::vector<std::string> links, obstacles;
   int line = 0;  ///< in the map file, for messages
+  /// m: vertices of `links` closer than this to their own link's origin (the joint the link
+  /// hangs from) are not tested: an upper arm always meets the chest at the shoulder, and only
+  /// its length below the armpit can be kept clear. >= 0.
+  double ignore_within = 0.0;
+  /// m: this rule's margin; NaN takes ClearanceConfig::margin.
+  double margin = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The map's `clearance` section; no rules: nothing is changed.
@@ -39,13 +46,14 @@ struct ClearanceStats {
   double min_clearance_after = 0;   ///< m, after (below margin where the joint could not reach it)
 };
 
-/// Least signed distance (m; negative: inside) of the vertices of the links `links` to the
-/// closed meshes of the links `obstacles`, with the body posed at joint positions `q` (body
-/// joint order) and root pose `root`. The sign comes from the nearest obstacle face's normal.
-/// Throws Error naming a link that is unknown or has no mesh.
+/// Least signed distance (m; negative: inside) of the vertices of the links `links` (those at
+/// least `ignore_within` m from their link's origin) to the closed meshes of the links
+/// `obstacles`, with the body posed at joint positions `q` (body joint order) and root pose
+/// `root`. The sign comes from the nearest obstacle face's normal. Throws Error naming a link
+/// that is unknown or has no mesh, or when `ignore_within` leaves no vertex to test.
 double link_clearance(const BodyModel& body, const std::vector<std::string>& links,
                       const std::vector<std::string>& obstacles, const Eigen::VectorXd& q,
-                      const Isometry& root);
+                      const Isometry& root, double ignore_within = 0.0);
 
 /// Applies `config` to every frame of `motion` (in place; joints matched by name): per frame
 /// and rule the least correction c >= 0 (rad, to within 1 mrad, at most max_angle and the joint's
@@ -53,10 +61,11 @@ double link_clearance(const BodyModel& body, const std::vector<std::string>& lin
 /// 0.05 rad search steps with the largest clearance if that closes half the shortfall, else 0),
 /// then c is smoothed over time (running
 /// maximum then moving average over +-smoothing s, so it never drops below a frame's own need)
-/// and added. Returns one ClearanceStats per rule. Throws Error naming the rule's line and the
-/// joint or link that the body or the motion lacks, and for a config that does not validate
-/// (margin not finite, smoothing < 0, max_angle <= 0, direction not +-1, empty links or
-/// obstacles).
+/// and added. Rules apply in order, each to the motion the ones before it corrected. Returns one
+/// ClearanceStats per rule. Throws Error naming the rule's line and the joint or link that the
+/// body or the motion lacks, and for a config that does not validate (margin not finite,
+/// smoothing < 0, max_angle <= 0, direction not +-1, empty links or obstacles, a rule's
+/// ignore_within < 0 or leaving no vertex, a rule's margin infinite).
 std::vector<ClearanceStats> keep_links_clear(const BodyModel& body, const ClearanceConfig& config,
                                              JointMotion& motion);
 

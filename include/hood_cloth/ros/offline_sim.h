@@ -13,7 +13,12 @@ struct OfflineSimOptions {
   std::string frames_motion;  ///< bag with /tf for the scene's external frames; "" = the scene's
   std::string output;         ///< garment bag to write
   std::string summary;        ///< JSON summary to write ("" = none)
-  std::string solver;         ///< "newton" or "network"; "" = the scene's solver.type
+  /// CSV of every step of every garment to write ("" = none): step, time (s), Newton
+  /// iterations, convergence and relative residual, energy (J), the most stretched edge (strain
+  /// and its two vertices), the largest compression, the deepest vertex inside the body (mm and
+  /// vertex), and the finite / asleep / fallback flags: where and when a run goes wrong.
+  std::string steps_csv;
+  std::string solver;  ///< "newton" or "network"; "" = the scene's solver.type
   /// Network model (.safetensors: path, relative to the working directory, or package:// URI);
   /// "" = the scene's solver.weights.
   std::string weights;

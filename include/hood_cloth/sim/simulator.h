@@ -99,6 +99,9 @@ struct GarmentStepReport {
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
   double max_edge_stretch = 0, max_edge_compression = 0;
+  /// Where (for reports): the edge_strain() edge of max_edge_stretch and the vertex of
+  /// max_penetration, -1 when none.
+  int stretch_edge = -1, deepest_vertex = -1;
   bool finite = true;
   /// The rest switch held the garment this step (no solver ran; the other fields are the last
   /// solved step's).
@@ -187,6 +190,9 @@ class Simulator {
 struct EdgeStrain {
   double stretch = 0;      ///< max (l / l_rest - 1) over mesh edges, >= 0
   double compression = 0;  ///< max (1 - l / l_rest) over mesh edges, >= 0
+  /// Where: the index in cloth.topology.edges of the most stretched and the most compressed
+  /// edge; -1 when no edge is (all at rest length or shorter, resp. longer).
+  int stretch_edge = -1, compression_edge = -1;
   double max() const { return stretch > compression ? stretch : compression; }
 };
 /// Edge strain of positions x (V x 3, m) against the cloth's rest edge lengths; edges of zero
@@ -200,6 +206,13 @@ std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Poin
                                              const Points& b);
 /// Deepest penetration (m, >= 0) of garment vertices into the body, via nearest face normals.
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
+/// The deepest vertex of x inside the body (as max_penetration()): depth (m, >= 0) and vertex
+/// (-1 when none is inside).
+struct Penetration {
+  double depth = 0;
+  int vertex = -1;
+};
+Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
 /// Garment vertices inside the body: negative signed distance to the nearest body face within
 /// `search_radius` (m), by that face's normal (as max_penetration()).
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius);
