@@ -598,13 +598,17 @@ JointMotion Retargeter::retarget(const BvhClip& clip, const RetargetOptions& opt
     }
     s.at_limit_fraction.resize(static_cast<size_t>(n));
     s.max_speed.assign(static_cast<size_t>(n), 0.0);
+    s.max_speed_time.assign(static_cast<size_t>(n), 0.0);
     for (Eigen::Index j = 0; j < n; ++j)
       s.at_limit_fraction[static_cast<size_t>(j)] = at_limit[j] / count;
     for (size_t k = 1; k < motion.positions.size(); ++k) {
       const Eigen::VectorXd v = (motion.positions[k] - motion.positions[k - 1]) * options.rate_hz;
       for (Eigen::Index j = 0; j < n; ++j) {
-        s.max_speed[static_cast<size_t>(j)] =
-            std::max(s.max_speed[static_cast<size_t>(j)], std::abs(v[j]));
+        const auto i = static_cast<size_t>(j);
+        if (std::abs(v[j]) > s.max_speed[i]) {
+          s.max_speed[i] = std::abs(v[j]);
+          s.max_speed_time[i] = motion.times[k];
+        }
       }
     }
     const std::vector<double> h = sole_heights(out_q, out_root);

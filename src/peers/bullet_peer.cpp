@@ -142,10 +142,7 @@ class BulletPeer final : public Peer {
   std::string method() const override { return "bullet"; }
 
   const Points& step(const std::vector<Isometry>& next) override {
-    if (next.size() != frames_.size()) {
-      throw PeerError(fmt::format("bullet peer: garment '{}': {} frame poses for {} frames",
-                                  scene_.name, next.size(), frames_.size()));
-    }
+    check_step_frames("bullet", scene_, next.size(), frames_.size());
     const int substeps = options_.substeps;
     const double h = scene_.dt / substeps;
     std::vector<Isometry> now(frames_.size());

@@ -20,8 +20,6 @@
 #include <fmt/format.h>
 #include <mujoco/mujoco.h>
 
-#include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -75,46 +73,22 @@ class MujocoPeer final : public Peer {
     if (!(options.geom_radius > 0 && options.joint_damping >= 0)) {
       fail("geom_radius must be > 0 and joint_damping >= 0");
     }
-    if (!is_flat_rectangle(scene.rest)) {
+    const std::optional<FlatRectangle> rectangle = fit_flat_rectangle(scene.rest);
+    if (!rectangle) {
       fail(
           "not a flat rectangle: MuJoCo 2.2's composite cloth is a rectangular grid only (a "
           "closed or curved garment has no composite equivalent)");
     }
-    // The rectangle: centre, sides u, v, normal.
     const Points& rest = scene.rest.vertices;
-    const Vec3 centre0 = rest.colwise().mean().transpose();
-    const Eigen::MatrixXd d = rest.rowwise() - centre0.transpose();
-    const Eigen::SelfAdjointEigenSolver<Mat3> eig(d.transpose() * d);
-    Vec3 normal = eig.eigenvectors().col(0);
-    // The first boundary-ish edge's direction that gives the smallest bounding rectangle.
-    double best = std::numeric_limits<double>::infinity();
-    for (Eigen::Index f = 0; f < std::min<Eigen::Index>(scene.rest.faces.rows(), 64); ++f) {
-      for (int k = 0; k < 3; ++k) {
-        Vec3 a = (rest.row(scene.rest.faces(f, (k + 1) % 3)) - rest.row(scene.rest.faces(f, k)))
-                     .transpose();
-        a -= a.dot(normal) * normal;
-        if (a.norm() < 1e-12) continue;
-        a.normalize();
-        const Vec3 b = normal.cross(a);
-        const Eigen::VectorXd pa = d * a, pb = d * b;
-        const double area = (pa.maxCoeff() - pa.minCoeff()) * (pb.maxCoeff() - pb.minCoeff());
-        if (area < best - 1e-12) {
-          best = area;
-          u_ = a;
-          v_ = b;
-        }
-      }
-    }
-    const Eigen::VectorXd pu = d * u_, pv = d * v_;
-    const double lu = pu.maxCoeff() - pu.minCoeff(), lv = pv.maxCoeff() - pv.minCoeff();
-    origin_ = centre0 + 0.5 * (pu.maxCoeff() + pu.minCoeff()) * u_ +
-              0.5 * (pv.maxCoeff() + pv.minCoeff()) * v_;
+    u_ = rectangle->u;
+    v_ = rectangle->v;
+    origin_ = rectangle->centre;
+    const double lu = rectangle->length_u, lv = rectangle->length_v;
     const double n_target = static_cast<double>(rest.rows());
     const double h0 = std::sqrt(lu * lv / n_target);
     nu_ = odd_count(lu, h0);
     spacing_ = lu / (nu_ - 1);
     nv_ = odd_count(lv, spacing_);
-    normal = u_.cross(v_);
     if (spacing_ <= 2 * options.geom_radius) {
       fail(fmt::format("grid spacing {:.4g} m is not larger than the node spheres' diameter",
                        spacing_));
@@ -258,10 +232,7 @@ class MujocoPeer final : public Peer {
   std::string method() const override { return "mujoco"; }
 
   const Points& step(const std::vector<Isometry>& next) override {
-    if (next.size() != frames_.size()) {
-      throw PeerError(fmt::format("mujoco peer: garment '{}': {} frame poses for {} frames",
-                                  scene_.name, next.size(), frames_.size()));
-    }
+    check_step_frames("mujoco", scene_, next.size(), frames_.size());
     const int substeps = options_.substeps;
     const auto place = [&](int mocap, const Isometry& t) {
       const Eigen::Quaterniond q(t.rotation());

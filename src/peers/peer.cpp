@@ -63,15 +63,13 @@ void validate(const PeerScene& scene, const std::string& peer) {
   }
 }
 
-bool is_flat_rectangle(const TriMesh& mesh) {
-  if (mesh.vertices.rows() < 4 || mesh.faces.rows() < 2) return false;
+std::optional<FlatRectangle> fit_flat_rectangle(const TriMesh& mesh) {
+  if (mesh.vertices.rows() < 4 || mesh.faces.rows() < 2) return std::nullopt;
   const Vec3 centre = mesh.vertices.colwise().mean().transpose();
   const Eigen::MatrixXd d = mesh.vertices.rowwise() - centre.transpose();
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(d.transpose() * d);
   const Vec3 normal = eig.eigenvectors().col(0);
-  if ((d * normal).cwiseAbs().maxCoeff() > 1e-6) return false;
-  // The rectangle: the bounding box along the in-plane principal axes, which for a filled
-  // rectangle are its sides (a square's axes are any pair: try the boundary's edge directions).
+  if ((d * normal).cwiseAbs().maxCoeff() > 1e-6) return std::nullopt;
   double area = 0;
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
     const Vec3 a = mesh.vertices.row(mesh.faces(f, 0)).transpose();
@@ -79,8 +77,11 @@ bool is_flat_rectangle(const TriMesh& mesh) {
     const Vec3 c = mesh.vertices.row(mesh.faces(f, 2)).transpose();
     area += 0.5 * (b - a).cross(c - a).norm();
   }
+  // The bounding box along each edge direction of the first triangles: a square's principal
+  // axes are any pair, so the sides come from the boundary's edges, found among the first faces.
   double best = std::numeric_limits<double>::infinity();
-  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
+  FlatRectangle fit;
+  for (Eigen::Index f = 0; f < std::min<Eigen::Index>(mesh.faces.rows(), 64); ++f) {
     for (int k = 0; k < 3; ++k) {
       Vec3 u = (mesh.vertices.row(mesh.faces(f, (k + 1) % 3)) - mesh.vertices.row(mesh.faces(f, k)))
                    .transpose();
@@ -89,11 +90,30 @@ bool is_flat_rectangle(const TriMesh& mesh) {
       u.normalize();
       const Vec3 v = normal.cross(u);
       const Eigen::VectorXd pu = d * u, pv = d * v;
-      best = std::min(best, (pu.maxCoeff() - pu.minCoeff()) * (pv.maxCoeff() - pv.minCoeff()));
+      const double lu = pu.maxCoeff() - pu.minCoeff(), lv = pv.maxCoeff() - pv.minCoeff();
+      if (lu * lv < best - 1e-12) {
+        best = lu * lv;
+        fit.u = u;
+        fit.v = v;
+        fit.length_u = lu;
+        fit.length_v = lv;
+        fit.centre = centre + 0.5 * (pu.maxCoeff() + pu.minCoeff()) * u +
+                     0.5 * (pv.maxCoeff() + pv.minCoeff()) * v;
+      }
     }
-    if (f > 64) break;  // the boundary's directions appear among the first faces' edges
   }
-  return std::isfinite(best) && std::abs(best - area) <= 0.01 * area;
+  if (!std::isfinite(best) || std::abs(best - area) > 0.01 * area) return std::nullopt;
+  return fit;
+}
+
+bool is_flat_rectangle(const TriMesh& mesh) { return fit_flat_rectangle(mesh).has_value(); }
+
+void check_step_frames(const std::string& peer, const PeerScene& scene, size_t given,
+                       size_t expected) {
+  if (given != expected) {
+    throw PeerError(fmt::format("{} peer: garment '{}': {} frame poses for {} frames", peer,
+                                scene.name, given, expected));
+  }
 }
 
 PeerScene peer_scene(const SceneModel& model, int garment) {

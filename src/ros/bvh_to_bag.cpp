@@ -101,8 +101,8 @@ std::string describe_bvh_to_bag(const BvhToBagResult& r) {
       limits += fmt::format(" {} {:.0f}%", joint.name, 100 * s.at_limit_fraction[j]);
     }
     if (joint.velocity_limit > 0 && s.max_speed[j] > joint.velocity_limit) {
-      fast += fmt::format(" {} {:.1f} (limit {:.1f})", joint.name, s.max_speed[j],
-                          joint.velocity_limit);
+      fast += fmt::format(" {} {:.1f} at {:.2f} s (limit {:.1f})", joint.name, s.max_speed[j],
+                          s.max_speed_time[j], joint.velocity_limit);
     }
   }
   if (!limits.empty()) out += "at a limit in >= 5% of the frames:" + limits + "\n";

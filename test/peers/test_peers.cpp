@@ -2,8 +2,10 @@
 // fall at g, follow their pins, stay on a box, and reject bad input with a clear PeerError.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 
 #include "../common/grid_mesh.h"
 #include "hood_cloth/body/body_model.h"
@@ -174,6 +176,22 @@ TEST(Peers, BadInputThrowsAClearError) {
 
 TEST(Peers, FlatRectangles) {
   EXPECT_TRUE(is_flat_rectangle(testing::grid_mesh(5, 9, 0.1)));
+  // Its sides and centre: a 0.4 x 0.8 m grid from (1, 2, 3), turned and tilted.
+  TriMesh tilted = testing::grid_mesh(5, 9, 0.1, 3.0, 1.0, 2.0);
+  const Isometry turn(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  for (Eigen::Index v = 0; v < tilted.vertices.rows(); ++v) {
+    tilted.vertices.row(v) = (turn * tilted.vertices.row(v).transpose()).transpose();
+  }
+  const std::optional<FlatRectangle> fit = fit_flat_rectangle(tilted);
+  ASSERT_TRUE(fit.has_value());
+  const double lo = std::min(fit->length_u, fit->length_v);
+  const double hi = std::max(fit->length_u, fit->length_v);
+  EXPECT_NEAR(lo, 0.4, 1e-9);
+  EXPECT_NEAR(hi, 0.8, 1e-9);
+  EXPECT_TRUE(fit->centre.isApprox(turn * Vec3(1.2, 2.4, 3.0), 1e-9));
+  const Vec3 side = fit->length_u < fit->length_v ? fit->u : fit->v;  // the 0.4 m side
+  EXPECT_NEAR(std::abs(side.dot(turn.linear() * Vec3::UnitX())), 1.0, 1e-9);
+  EXPECT_NEAR(fit->u.dot(fit->v), 0.0, 1e-12);
   TriMesh l_shape = testing::grid_mesh(5, 5, 0.1);  // drop the triangles of one quadrant
   Triangles kept(0, 3);
   for (Eigen::Index f = 0; f < l_shape.faces.rows(); ++f) {
@@ -188,6 +206,7 @@ TEST(Peers, FlatRectangles) {
   }
   l_shape.faces = kept;
   EXPECT_FALSE(is_flat_rectangle(l_shape));
+  EXPECT_FALSE(fit_flat_rectangle(l_shape).has_value());
   // The bundled towel is a flat rectangle (staggered rows); the skirt is not.
   EXPECT_TRUE(is_flat_rectangle(load_mesh(HOOD_SOURCE_DIR "/data/garments/towel.obj")));
   EXPECT_FALSE(is_flat_rectangle(load_mesh(HOOD_SOURCE_DIR "/data/garments/skirt.obj")));

@@ -149,9 +149,10 @@ struct RetargetStats {
   std::vector<std::string> bone_links;
   std::vector<double> bone_mean_misfit, bone_max_misfit;
   std::vector<double> bone_mean_direction_misfit, bone_max_direction_misfit;
-  /// Per URDF joint (q order): fraction of solved capture frames held at a limit, and the
-  /// largest speed (rad/s or m/s) between output frames (lead-in included).
-  std::vector<double> at_limit_fraction, max_speed;
+  /// Per URDF joint (q order): fraction of solved capture frames held at a limit, the largest
+  /// speed (rad/s or m/s) between output frames (lead-in included), and the time (s, motion
+  /// time) of the frame that speed ends at.
+  std::vector<double> at_limit_fraction, max_speed, max_speed_time;
   /// Lowest sole point (m, world z) per output frame after the lead-in: min and max over frames.
   double sole_min = 0, sole_max = 0;
 };

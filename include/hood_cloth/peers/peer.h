@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -118,8 +119,24 @@ std::unique_ptr<Peer> make_bullet_peer(const PeerScene& scene, const BulletOptio
 /// rest (u, v). Throws PeerError when the garment is not a flat rectangle (MuJoCo 2.2's
 /// composite cloth is a rectangular grid only), besides validate()'s checks.
 std::unique_ptr<Peer> make_mujoco_peer(const PeerScene& scene, const MujocoOptions& options = {});
-/// Whether the garment's rest mesh is a flat rectangle (all vertices within 1e-6 m of one plane,
-/// and its area within 1% of its bounding rectangle's there): what make_mujoco_peer() accepts.
+/// The rectangle a flat rectangular mesh spans (m, in the mesh's frame).
+struct FlatRectangle {
+  Vec3 centre;  ///< of the rectangle
+  Vec3 u, v;    ///< unit vectors along its sides
+  double length_u = 0, length_v = 0;
+};
+/// The smallest rectangle, in the plane of the mesh's vertices, with a side along one of the
+/// directions of its first 64 triangles' edges (a filled rectangle's boundary directions are
+/// among them) that holds every vertex; std::nullopt when the mesh is not a flat rectangle: fewer
+/// than 4 vertices or 2 triangles, a vertex more than 1e-6 m off the plane, or a mesh area more
+/// than 1% from the rectangle's.
+std::optional<FlatRectangle> fit_flat_rectangle(const TriMesh& mesh);
+/// Throws PeerError naming `peer` and the garment when Peer::step() got `given` frame poses
+/// for a scene of `expected` frames.
+void check_step_frames(const std::string& peer, const PeerScene& scene, size_t given,
+                       size_t expected);
+
+/// fit_flat_rectangle(mesh).has_value(): what make_mujoco_peer() accepts.
 bool is_flat_rectangle(const TriMesh& mesh);
 
 /// Garment `garment` of a scene as a peer scene: its rest mesh, material, pins (frames indexed
