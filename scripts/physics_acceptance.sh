@@ -29,7 +29,8 @@ for g in ${garments}; do
   for run in "${runs[@]}"; do
     m=${run%%:*} bag=${run#*:}
     args=("${HOOD_REPO}/config/scenes/${g}.yaml" -o "${tmp}/${g}_${m}.bag"
-      -s "${out}/${g}_${m}.json" -n "${HOOD_FRAMES:-0}" --no-progress)
+      -s "${out}/${g}_${m}.json" --steps-csv "${out}/${g}_${m}.steps.csv" -n "${HOOD_FRAMES:-0}"
+      --no-progress)
     [ -n "${bag}" ] && args+=(-m "${bag}")
     echo "== ${g} on ${m}" >&2
     "${sim}" "${args[@]}" >"${out}/${g}_${m}.log" 2>&1 || echo "   failed: see ${out}/${g}_${m}.log" >&2
