@@ -219,7 +219,7 @@ class AsciiBody {
     if (!digits.empty() && digits[0] == '+') digits.remove_prefix(1);
     double value = 0.0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (ec == std::errc::result_out_of_range) {
+    if (ec == std::errc::result_out_of_range && end == digits.data() + digits.size()) {
       // A decimal beyond double's range: its infinity (or 0), which validation reports.
       return std::strtod(std::string(token).c_str(), nullptr);
     }

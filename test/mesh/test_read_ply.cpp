@@ -113,6 +113,8 @@ TEST(ReadPly, ShortOrMalformedBodiesAreErrors) {
                {"('face' element 1): list 'vertex_indices' of 3 values runs past the end"});
   const size_t body = binary.find("end_header\n") + 11;
   expect_error(binary.substr(0, body + 20), {"the file ends in 'vertex' element 1 of 4"});
+  expect_error(std::string(kAsciiSquareHeader) + "1e999x 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n",
+               {"'1e999x' is not a number"});
   // Numbers beyond double's range load as infinities, which validation names.
   expect_error(
       std::string(kAsciiSquareHeader) + "1e999 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n",
