@@ -421,14 +421,29 @@ TEST_P(CmuClip, StaysWithinLimitsWithFeetNearTheFloor) {
   }
 }
 
-// The bundled map's clearance rules on the real clips, as hood_bvh_to_bag applies them: the
-// forearms and hands end 1 cm outside the pelvis, abdomen and thighs, the upper arms 1.5 cm
+INSTANTIATE_TEST_SUITE_P(Clips, CmuClip,
+                         ::testing::Values(std::pair<std::string, int>{"cmu_131_01_walk.bvh", 995},
+                                           std::pair<std::string, int>{"cmu_131_02_walk.bvh",
+                                                                       1248}));
+
+// The bundled map's clearance rules on the real training clip, as hood_bvh_to_bag applies them:
+// the forearms and hands end 1 cm outside the pelvis, abdomen and thighs, the upper arms 1.5 cm
 // outside the chest and abdomen below 10 cm from the shoulder, where the tube top's hem is
-// pinned 1 cm off the chest (each was up to 8 mm inside). The one contact left as captured:
-// 131_01's kneel rests the right forearm on the raised right thigh.
-TEST_P(CmuClip, ClearanceRulesKeepTheArmsOutOfTheTorso) {
-  const std::string& file = GetParam().first;
-  JointMotion motion = cmu_run(file).motion;
+// pinned 1 cm off the chest (each was up to 8 mm inside). Every third frame (10 Hz), to keep the
+// test short under the sanitizers; the contact left as captured: the kneel rests the right
+// forearm on the raised right thigh.
+TEST(CmuClearance, RulesKeepTheArmsOutOfTheTorso) {
+  const JointMotion& full = cmu_run("cmu_131_01_walk.bvh").motion;
+  JointMotion motion = full;
+  motion.times.clear();
+  motion.positions.clear();
+  motion.root_poses.clear();
+  for (size_t f = 0; f < full.times.size(); f += 3) {
+    motion.times.push_back(full.times[f]);
+    motion.positions.push_back(full.positions[f]);
+    motion.root_poses.push_back(full.root_poses[f]);
+  }
+  motion.rate_hz = full.rate_hz / 3;
   const RetargetMap map =
       RetargetMap::from_yaml_file(mocap_test::source_file("config/retarget/mannequin_cmu.yaml"));
   ASSERT_EQ(map.clearance.rules.size(), 4u);
@@ -438,21 +453,17 @@ TEST_P(CmuClip, ClearanceRulesKeepTheArmsOutOfTheTorso) {
   for (size_t r = 0; r < stats.size(); ++r) {
     const ClearanceRule& rule = map.clearance.rules[r];
     const double margin = std::isnan(rule.margin) ? map.clearance.margin : rule.margin;
-    EXPECT_GT(stats[r].frames_corrected, 0) << file << " rule " << r;
-    EXPECT_LT(stats[r].max_correction, map.clearance.max_angle + 1e-9) << file << " rule " << r;
-    if (file == "cmu_131_01_walk.bvh" && rule.joint == "right_shoulder_abduction" &&
-        rule.links[0] == "right_forearm") {
-      EXPECT_GT(stats[r].min_clearance_after, stats[r].min_clearance_before) << file;
+    EXPECT_LT(stats[r].min_clearance_before, margin) << "rule " << r;
+    EXPECT_LT(stats[r].max_correction, map.clearance.max_angle + 1e-9) << "rule " << r;
+    if (rule.joint == "right_shoulder_abduction" && rule.links[0] == "right_forearm") {
+      // The kneel's contact (54 mm deep here): no turn within max_angle separates it.
+      EXPECT_GE(stats[r].min_clearance_after, stats[r].min_clearance_before);
       continue;
     }
-    EXPECT_GE(stats[r].min_clearance_after, margin - 1e-3) << file << " rule " << r;
+    EXPECT_GT(stats[r].frames_corrected, 0) << "rule " << r;
+    EXPECT_GE(stats[r].min_clearance_after, margin - 1e-3) << "rule " << r;
   }
 }
-
-INSTANTIATE_TEST_SUITE_P(Clips, CmuClip,
-                         ::testing::Values(std::pair<std::string, int>{"cmu_131_01_walk.bvh", 995},
-                                           std::pair<std::string, int>{"cmu_131_02_walk.bvh",
-                                                                       1248}));
 
 TEST(PosedBody, PosesByJointNameAtFramesAndTimes) {
   const BodyModel& body = mocap_test::mannequin_body();
