@@ -10,7 +10,6 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -271,11 +270,6 @@ TriMesh mesh_from_ply(const char* data, size_t size, const std::string& name,
   return finish_mesh(ply.vertices, ply.triangles, name, options);
 }
 
-bool is_ply_hint(const std::string& extension) {
-  return extension.size() == 3 && std::tolower(extension[0] & 0xff) == 'p' &&
-         std::tolower(extension[1] & 0xff) == 'l' && std::tolower(extension[2] & 0xff) == 'y';
-}
-
 }  // namespace
 
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
@@ -300,7 +294,7 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     }
     const std::string extension = std::filesystem::path(path).extension().string();
     if (detail::ply_magic_offset(bytes.data(), bytes.size()) != std::string::npos ||
-        (extension.size() > 1 && is_ply_hint(extension.substr(1)))) {
+        (extension.size() > 1 && detail::is_ply_extension(extension.substr(1)))) {
       bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
       if (in.bad()) fail(path, "cannot read the file");
       return mesh_from_ply(bytes.data(), bytes.size(), path, options);
@@ -325,7 +319,8 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
          fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
   }
   const char* bytes = static_cast<const char*>(data);
-  if (detail::ply_magic_offset(bytes, size) != std::string::npos || is_ply_hint(format)) {
+  if (detail::ply_magic_offset(bytes, size) != std::string::npos ||
+      detail::is_ply_extension(format)) {
     return mesh_from_ply(bytes, size, name, options);
   }
   Assimp::Importer importer;

@@ -466,6 +466,8 @@ PlyTriangles read_body(const Header& header, Body& body) {
 
 }  // namespace
 
+bool is_ply_extension(const std::string& extension) { return iequals(extension, "ply"); }
+
 bool is_ply_leading_blank(char c) {
   return c == '\n' || c == '\r' || c == '\f' || c == '\0' || c == ' ' || c == '\t' || c == '\v';
 }

@@ -20,6 +20,9 @@ namespace detail {
 /// does not start like a PLY file.
 size_t ply_magic_offset(const char* data, size_t size);
 
+/// Whether `extension` (no dot) names PLY, in any case.
+bool is_ply_extension(const std::string& extension);
+
 /// Whether `c` is one of the bytes ply_magic_offset() skips.
 bool is_ply_leading_blank(char c);
 
