@@ -101,8 +101,17 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     if (!steps_csv) throw Error(fmt::format("{}: cannot write the steps CSV", steps_tmp));
     steps_csv << "step,time_s,garment,newton_iterations,converged,relative_residual,energy_j,"
                  "max_stretch,stretch_v0,stretch_v1,max_compression,max_penetration_mm,"
-                 "deepest_vertex,finite,asleep,fallback\n";
+                 "deepest_vertex,finite,asleep,fallback,deepest_link,stretch_link,"
+                 "stretch_link_distance_mm\n";
   }
+  // Links are reported within 5 cm of the body (the distance the probe of the acceptance
+  // run's analysis used); a body given as meshes has no link names.
+  constexpr double kReportRadius = 0.05;
+  static const std::vector<int> kNoLinks;
+  const std::vector<int>& vertex_link = model.body ? model.body->vertex_link() : kNoLinks;
+  const auto link_name = [&](int link) {
+    return link >= 0 ? model.body->link_names()[static_cast<size_t>(link)] : std::string();
+  };
   const auto write_steps = [&] {
     for (size_t g = 0; g < model.garments.size() && steps_csv.is_open(); ++g) {
       const GarmentStepReport& r = state.last_reports[g];
@@ -111,13 +120,35 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       const double residual = r.newton.initial_gradient_norm > 0
                                   ? r.newton.gradient_norm / r.newton.initial_gradient_norm
                                   : 0.0;
+      // Where on the body: the link nearest the deepest vertex, and the link nearest the most
+      // stretched edge's midpoint with its signed distance (empty when no body is that near).
+      std::string deepest_link, stretch_link, stretch_distance;
+      const Points& x = state.x_curr[g];
+      if (const TriangleBVH* body = sim.body_bvh(); body != nullptr && r.finite) {
+        if (r.deepest_vertex >= 0 && r.deepest_vertex < x.rows()) {
+          deepest_link = link_name(nearest_body_link(x.row(r.deepest_vertex).transpose(), *body,
+                                                     vertex_link, kReportRadius)
+                                       .link);
+        }
+        if (edge) {
+          const auto& e = edges[static_cast<size_t>(r.stretch_edge)];
+          const NearestLink near = nearest_body_link(0.5 * (x.row(e.v0) + x.row(e.v1)).transpose(),
+                                                     *body, vertex_link, kReportRadius);
+          if (near.face >= 0) {
+            stretch_link = link_name(near.link);
+            stretch_distance = fmt::format("{:.1f}", 1e3 * near.distance);
+          }
+        }
+      }
       steps_csv << fmt::format(
-          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d}\n",
+          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},{}"
+          "\n",
           state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
           residual, r.newton.energy.total(), r.max_edge_stretch,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
-          1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback);
+          1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback, deepest_link,
+          stretch_link, stretch_distance);
     }
   };
 

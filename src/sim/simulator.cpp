@@ -494,6 +494,15 @@ Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh,
   return deepest;
 }
 
+NearestLink nearest_body_link(const Vec3& point, const TriangleBVH& body_bvh,
+                              const std::vector<int>& vertex_link, double search_radius) {
+  const NearestFace nf = body_bvh.nearest(point, search_radius);
+  if (nf.face < 0) return {};
+  const auto v = static_cast<size_t>(body_bvh.faces()(nf.face, 0));
+  return {nf.face, v < vertex_link.size() ? vertex_link[v] : -1,
+          body_bvh.face_normal(nf.face).dot(point - nf.point)};
+}
+
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
   int inside = 0;
   for_each_body_distance(x, body_bvh, search_radius,

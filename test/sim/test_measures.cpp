@@ -2,7 +2,9 @@
 // signs) and penetration, and where they are.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "../common/grid_mesh.h"
 #include "../common/small_meshes.h"
@@ -62,6 +64,36 @@ TEST(Measures, DeepestPenetrationNamesTheVertex) {
   const Penetration none = deepest_penetration(x.topRows(1), bvh, 1.0);
   EXPECT_EQ(none.depth, 0.0);
   EXPECT_EQ(none.vertex, -1);
+}
+
+TEST(Measures, NearestBodyLinkNamesTheLinkAndTheSignedDistance) {
+  // Two unit tetrahedra as one body, the second shifted 5 m along x: links 0 and 1.
+  const TriMesh tet = testing::tetrahedron();
+  const int n = static_cast<int>(tet.vertices.rows());
+  Points vertices(2 * n, 3);
+  vertices << tet.vertices, tet.vertices.rowwise() + Eigen::RowVector3d(5, 0, 0);
+  Triangles faces(2 * tet.faces.rows(), 3);
+  faces << tet.faces, tet.faces.array() + n;
+  std::vector<int> vertex_link(static_cast<size_t>(2 * n), 0);
+  std::fill(vertex_link.begin() + n, vertex_link.end(), 1);
+  const TriangleBVH bvh(vertices, faces);
+
+  const NearestLink inside = nearest_body_link(Vec3(5.1, 0.1, 0.1), bvh, vertex_link, 0.5);
+  EXPECT_GE(inside.face, static_cast<int>(tet.faces.rows()));  // a face of the second one
+  EXPECT_EQ(inside.link, 1);
+  EXPECT_NEAR(inside.distance, -0.1, 1e-12);
+  const NearestLink outside = nearest_body_link(Vec3(0.2, 0.2, -0.03), bvh, vertex_link, 0.5);
+  EXPECT_EQ(outside.link, 0);
+  EXPECT_NEAR(outside.distance, 0.03, 1e-12);  // below the z = 0 face, outward
+  const NearestLink far = nearest_body_link(Vec3(2.5, 0, 0), bvh, vertex_link, 0.5);
+  EXPECT_EQ(far.face, -1);
+  EXPECT_EQ(far.link, -1);
+  EXPECT_EQ(far.distance, 0.0);
+  // A body without links (given as meshes): the face and distance, no link.
+  const NearestLink unnamed = nearest_body_link(Vec3(5.1, 0.1, 0.1), bvh, {}, 0.5);
+  EXPECT_GE(unnamed.face, 0);
+  EXPECT_EQ(unnamed.link, -1);
+  EXPECT_NEAR(unnamed.distance, -0.1, 1e-12);
 }
 
 }  // namespace

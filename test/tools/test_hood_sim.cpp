@@ -6,16 +6,19 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "../common/grid_mesh.h"
 #include "../common/process.h"
 #include "../common/temp_dir.h"
+#include "hood_cloth/body/motion.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/ros/bag_io.h"
 
@@ -109,6 +112,72 @@ TEST(HoodSim, WritesOneGarmentMessagePerInputFrameWithTheInputStamps) {
   // --max-frames cuts the run, still one message per frame answered.
   ASSERT_EQ(s.run({"-o", out, "-n", "7"}), 0);
   EXPECT_EQ(read_garment_bag(out).size(), 7u);
+}
+
+// --steps-csv on a URDF body: the cloth, dropped 1 cm onto a plate that rises 1 cm, lies on it:
+// its most stretched edge is reported next to the link `plate`, within a few mm outside it.
+TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
+  const testing::TempDir dir;
+  dir.write("plate.urdf",
+            "<robot name=\"plate\">\n"
+            "  <link name=\"base\"><collision><origin xyz=\"0 0 -1\"/>"
+            "<geometry><box size=\"0.1 0.1 0.1\"/></geometry></collision></link>\n"
+            "  <link name=\"plate\"><collision><origin xyz=\"0.1 0.1 -0.02\"/>"
+            "<geometry><box size=\"0.4 0.4 0.02\"/></geometry></collision></link>\n"
+            "  <joint name=\"lift\" type=\"prismatic\"><parent link=\"base\"/>"
+            "<child link=\"plate\"/><axis xyz=\"0 0 1\"/>"
+            "<limit lower=\"0\" upper=\"0.1\" effort=\"1\" velocity=\"1\"/></joint>\n"
+            "</robot>\n");
+  JointMotion motion;
+  motion.name = "lift";
+  motion.start_stamp = kStartStamp;
+  motion.joint_names = {"lift"};
+  for (int i = 0; i < 30; ++i) {
+    motion.times.push_back(i / 30.0);
+    motion.positions.push_back(Eigen::VectorXd::Constant(1, std::min(i, 10) * 0.001));
+    motion.root_poses.push_back(Isometry::Identity());
+  }
+  write_joint_motion_bag(dir.file("lift.bag"), motion, "/joint_states", "world", "base");
+  save_mesh(testing::grid_mesh(6, 6, 0.04), dir.file("cloth.obj"));
+  const std::string scene =
+      dir.write("scene.yaml",
+                "name: plate\n"
+                "body: {type: urdf, urdf: plate.urdf, motion: lift.bag, root_frame: base}\n"
+                "garments:\n  - {name: cloth, mesh: cloth.obj}\n"
+                "solver: {type: newton}\n");
+  const std::string steps = dir.file("steps.csv"), log = dir.file("run.log");
+  ASSERT_EQ(wait_exit(testing::spawn(
+                kHoodSim, {scene, "--no-progress", "-o", dir.file("out.bag"), "--steps-csv", steps},
+                log)),
+            0)
+      << slurp(log);
+  std::istringstream csv(slurp(steps));
+  std::string line;
+  std::getline(csv, line);
+  const auto column = [&](const std::string& name) {
+    std::istringstream header(line);
+    std::string cell;
+    for (int k = 0; std::getline(header, cell, ','); ++k)
+      if (cell == name) return k;
+    return -1;
+  };
+  const int stretch_link = column("stretch_link"), distance = column("stretch_link_distance_mm");
+  ASSERT_GE(column("deepest_link"), 0) << line;
+  ASSERT_GE(stretch_link, 0) << line;
+  ASSERT_GE(distance, 0) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    cells.resize(static_cast<size_t>(distance) + 1);  // trailing empty cells
+    if (++rows < 20) continue;                        // settled on the plate from here on
+    EXPECT_EQ(cells[static_cast<size_t>(stretch_link)], "plate") << line;
+    const double mm = std::stod(cells[static_cast<size_t>(distance)]);
+    EXPECT_GT(mm, -2.0) << line;
+    EXPECT_LT(mm, 10.0) << line;
+  }
+  EXPECT_EQ(rows, 29);
 }
 
 // Starts a long run over `out`, waits until its partial bag holds at least one flushed chunk

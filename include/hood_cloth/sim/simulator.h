@@ -156,6 +156,9 @@ class Simulator {
   /// the inputs.
   void step(SceneState& state, const BodyFrame& next);
   const SceneModel& model() const { return model_; }
+  /// The body surface at the state's time after the last step() (world, m; faces as
+  /// model().body_faces); null before the first step and in scenes with no body.
+  const TriangleBVH* body_bvh() const { return bvh_built_ ? &bvh_curr_ : nullptr; }
   /// The network solver's engine (its statistics); null with the Newton solver.
   const InferenceEngine* engine() const { return engine_.get(); }
 
@@ -213,6 +216,19 @@ struct Penetration {
   int vertex = -1;
 };
 Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
+/// The body surface nearest to a point, for reports: the nearest body face within
+/// `search_radius` (m; -1 when none is that near), the signed distance (m) to it along its
+/// normal (negative inside; 0 when none), and its link, an index into body->link_names() (a face
+/// belongs to its first vertex's link in `vertex_link`, BodyModel::vertex_link() for the
+/// vertices of body_bvh; -1 when `vertex_link` does not cover it: a body given as meshes has
+/// no links).
+struct NearestLink {
+  int face = -1;
+  int link = -1;
+  double distance = 0;
+};
+NearestLink nearest_body_link(const Vec3& point, const TriangleBVH& body_bvh,
+                              const std::vector<int>& vertex_link, double search_radius);
 /// Garment vertices inside the body: negative signed distance to the nearest body face within
 /// `search_radius` (m), by that face's normal (as max_penetration()).
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius);
