@@ -1,7 +1,7 @@
 // bench_engine: ms per frame of the float32 inference engine (model/engine.h), libtorch's
 // NetworkPredictor and the Newton reference on the same inputs: the default garments (one step's
-// input at frame 20 of the first training motion, body included) and square grids of 1k, 4k, 16k
-// and 64k vertices (no body), on a random HOOD-sized network (latent 128, 2 hidden layers,
+// input at frame 20 of the first training motion, body included) and square grids of 1k, 2k, 4k,
+// 16k and 64k vertices (no body), on a random HOOD-sized network (latent 128, 2 hidden layers,
 // HOOD's 15-step schedule). The network times include graph building and normalisation. Also,
 // in the same run: the machine's sgemm rate (libtorch's mm, the OpenBLAS it links), the engine's
 // achieved GFLOP/s, its workspace and the process's peak memory, the scaling exponent of the
@@ -36,7 +36,7 @@ namespace hood_cloth {
 namespace {
 
 const std::vector<std::string> kGarments{"cape", "skirt", "towel", "tube_top"};
-const std::vector<int> kGridSides{32, 64, 128, 256};  // 1k, 4k, 16k, 64k vertices
+const std::vector<int> kGridSides{32, 45, 64, 128, 256};  // 1k, 2k, 4k, 16k, 64k vertices
 
 // Flat side x side grid, 1 cm spacing, pinned at the two corners of one edge, swinging down.
 struct GridCase {
@@ -183,18 +183,21 @@ void timed_loop(benchmark::State& state, const std::string& key, F&& step) {
   state.counters["peak_rss_MB"] = peak_rss_mb();
 }
 
-void run_engine(benchmark::State& state, int c, int threads) {
+// avx512 false: the engine held to its AVX2 kernels, to show what the AVX-512 ones add.
+void run_engine(benchmark::State& state, int c, int threads, bool avx512) {
   Context& ctx = Context::get();
   EngineOptions options;
   options.threads = threads;
+  options.avx512 = avx512;
   InferenceEngine engine(ctx.model, options);
   const std::vector<GarmentStepInput> inputs{ctx.input(c)};
   std::vector<Points> out;
   engine.predict(inputs, &out);  // first frame: buffers grow
-  timed_loop(state, fmt::format("engine/{}/{}", Context::name(c), threads), [&] {
-    engine.predict(inputs, &out);
-    benchmark::DoNotOptimize(out.front().data());
-  });
+  timed_loop(state, fmt::format("engine{}/{}/{}", avx512 ? "" : "_avx2", Context::name(c), threads),
+             [&] {
+               engine.predict(inputs, &out);
+               benchmark::DoNotOptimize(out.front().data());
+             });
   state.counters["vertices"] = inputs.front().x_curr->rows();
   state.counters["nodes"] = engine.stats().num_nodes;
   state.counters["GFLOP/s"] =
@@ -202,6 +205,7 @@ void run_engine(benchmark::State& state, int c, int threads) {
                          benchmark::Counter::kIsIterationInvariantRate);
   state.counters["workspace_MB"] = static_cast<double>(engine.stats().buffer_bytes) / (1 << 20);
   state.counters["simd"] = engine.stats().simd ? 1 : 0;
+  state.counters["avx512"] = engine.stats().avx512 ? 1 : 0;
 }
 
 void run_libtorch(benchmark::State& state, int c, int threads) {
@@ -324,12 +328,15 @@ void run_rest(benchmark::State& state, bool moving) {
 void register_benchmarks() {
   for (int c = 0; c < Context::num_cases(); ++c) {
     const std::string name = Context::name(c);
-    const bool big = c >= static_cast<int>(kGarments.size()) + 2;  // 16k and 64k
+    const bool big = c >= static_cast<int>(kGarments.size()) + 3;  // 16k and 64k
     for (int t : {1, 2}) {
-      benchmark::RegisterBenchmark(fmt::format("engine/{}/threads:{}", name, t).c_str(),
-                                   [c, t](benchmark::State& state) { run_engine(state, c, t); })
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
+      for (bool avx512 : {true, false}) {
+        benchmark::RegisterBenchmark(
+            fmt::format("engine{}/{}/threads:{}", avx512 ? "" : "_avx2", name, t).c_str(),
+            [c, t, avx512](benchmark::State& state) { run_engine(state, c, t, avx512); })
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+      }
       benchmark::RegisterBenchmark(fmt::format("libtorch/{}/threads:{}", name, t).c_str(),
                                    [c, t](benchmark::State& state) { run_libtorch(state, c, t); })
           ->Unit(benchmark::kMillisecond)
@@ -358,7 +365,7 @@ void register_benchmarks() {
 
 // Least-squares slope of log(ms) against log(vertices) over the grids, per method.
 void print_scaling() {
-  for (const std::string method : {"engine", "libtorch", "newton"}) {
+  for (const std::string method : {"engine", "engine_avx2", "libtorch", "newton"}) {
     for (const std::string threads : {"/1", "/2", ""}) {
       std::vector<double> lx, ly;
       for (int side : kGridSides) {

@@ -27,6 +27,7 @@ namespace {
 constexpr float kLayerNormEps = 1e-5f;  // torch::nn::LayerNorm's default, as the model format says
 constexpr int kPanel = 16;              // output columns per SIMD micro-kernel panel (2 x 8 floats)
 constexpr int kTileRows = 6;            // rows per SIMD micro-kernel tile (12 accumulators)
+constexpr int kTileRows512 = 8;         // rows per AVX-512 tile: 8 x 2 panels = 16 zmm accumulators
 
 // ---------------------------------------------------------------------------------------------
 // A small persistent thread pool: run(tasks, f) calls f(task, worker) for every task, the calling
@@ -176,6 +177,14 @@ bool cpu_has_avx2_fma() {
 #endif
 }
 
+bool cpu_has_avx512f() {
+#if defined(HOOD_ENGINE_X86)
+  return __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+
 #if defined(HOOD_ENGINE_X86)
 // C[MR x 16] (=|+=) A[MR x k] * B panel [k x 16] (+ bias), optional ReLU. The accumulators stay in
 // registers; each k step loads two B vectors and broadcasts MR values of A.
@@ -254,6 +263,107 @@ __attribute__((target("avx2,fma"))) void gemm_simd(const Dense& d, int m, const 
     }
   }
 }
+
+// The AVX-512 kernel: C[MR x 16 NP] (=|+=) A[MR x k] * NP adjacent panels, one zmm per row and
+// panel. On cores with full-width 512-bit FMA units (this VM's EPYC) it does twice the AVX2
+// kernel's work per instruction; the panel layout is the same.
+template <int MR, int NP>
+__attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, int lda,
+                                                         const float* b, std::size_t panel_stride,
+                                                         const float* bias, float* c, int ldc,
+                                                         Init init, bool relu) {
+  __m512 acc[MR][NP];
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r) {
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) {
+      acc[r][p] = init == Init::kAccumulate ? _mm512_loadu_ps(c + r * ldc + p * kPanel)
+                  : init == Init::kBias     ? _mm512_loadu_ps(bias + p * kPanel)
+                                            : _mm512_setzero_ps();
+    }
+  }
+  for (int kk = 0; kk < k; ++kk) {
+    __m512 bv[NP];
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) bv[p] = _mm512_loadu_ps(b + p * panel_stride + kk * kPanel);
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const __m512 av = _mm512_set1_ps(a[r * lda + kk]);
+#pragma GCC unroll 2
+      for (int p = 0; p < NP; ++p) acc[r][p] = _mm512_fmadd_ps(av, bv[p], acc[r][p]);
+    }
+  }
+  // ReLU as a zero-masked max: GCC 12's _mm512_max_ps passes an undefined vector that
+  // -Wmaybe-uninitialized reports.
+  const __m512 zero = _mm512_setzero_ps();
+#pragma GCC unroll 8
+  for (int r = 0; r < MR; ++r) {
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) {
+      _mm512_storeu_ps(c + r * ldc + p * kPanel,
+                       relu ? _mm512_maskz_max_ps(0xFFFF, acc[r][p], zero) : acc[r][p]);
+    }
+  }
+}
+
+// Rows of one group of NP panels: full tiles of kTileRows512 rows, then the remainder.
+template <int NP>
+__attribute__((target("avx512f"))) void gemm_panels_512(int k, int m, const float* a, int lda,
+                                                        const float* b, std::size_t panel_stride,
+                                                        const float* bias, float* c, int ldc,
+                                                        Init init, bool relu) {
+  int i = 0;
+  for (; i + kTileRows512 <= m; i += kTileRows512) {
+    micro_kernel_512<kTileRows512, NP>(k, a + i * lda, lda, b, panel_stride, bias, c + i * ldc, ldc,
+                                       init, relu);
+  }
+  const float* ai = a + i * lda;
+  float* ci = c + i * ldc;
+  switch (m - i) {
+    case 7:
+      micro_kernel_512<7, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 6:
+      micro_kernel_512<6, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 5:
+      micro_kernel_512<5, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 4:
+      micro_kernel_512<4, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 3:
+      micro_kernel_512<3, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 2:
+      micro_kernel_512<2, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    case 1:
+      micro_kernel_512<1, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
+      break;
+    default:
+      break;
+  }
+}
+
+__attribute__((target("avx512f"))) void gemm_avx512(const Dense& d, int m, const float* a, int lda,
+                                                    float* c, int ldc, Init init, bool relu) {
+  const float* bias = d.bias.empty() ? nullptr : d.bias.data();
+  if (init == Init::kBias && bias == nullptr) init = Init::kZero;
+  const int panels = d.out / kPanel;
+  const std::size_t stride = static_cast<std::size_t>(d.in) * kPanel;
+  int p = 0;
+  for (; p + 2 <= panels; p += 2) {
+    gemm_panels_512<2>(d.in, m, a, lda, d.panels.data() + p * stride, stride,
+                       bias != nullptr ? bias + p * kPanel : nullptr, c + p * kPanel, ldc, init,
+                       relu);
+  }
+  if (p < panels) {
+    gemm_panels_512<1>(d.in, m, a, lda, d.panels.data() + p * stride, stride,
+                       bias != nullptr ? bias + p * kPanel : nullptr, c + p * kPanel, ldc, init,
+                       relu);
+  }
+}
 #endif
 
 void gemm_eigen(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init,
@@ -272,17 +382,24 @@ void gemm_eigen(const Dense& d, int m, const float* a, int lda, float* c, int ld
   if (relu) cm = cm.cwiseMax(0.0f);
 }
 
+/// Which matrix kernels the engine runs.
+enum class Kernels { kPortable, kAvx2, kAvx512 };
+
 /// C[m x out] (=|+=) A[m x in] W^T (+ b), then ReLU when asked; rows lda / ldc floats apart.
 void gemm(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init, bool relu,
-          bool simd) {
+          Kernels kernels) {
   if (m <= 0) return;
 #if defined(HOOD_ENGINE_X86)
-  if (simd && !d.panels.empty()) {
+  if (kernels == Kernels::kAvx512 && !d.panels.empty()) {
+    gemm_avx512(d, m, a, lda, c, ldc, init, relu);
+    return;
+  }
+  if (kernels != Kernels::kPortable && !d.panels.empty()) {
     gemm_simd(d, m, a, lda, c, ldc, init, relu);
     return;
   }
 #endif
-  (void)simd;
+  (void)kernels;
   gemm_eigen(d, m, a, lda, c, ldc, init, relu);
 }
 
@@ -615,7 +732,8 @@ struct InferenceEngine::Impl {
   const PackedModel model;
   const Normalizers normalizers;
   EngineOptions options;
-  bool simd = false;
+  bool simd = false;  // AVX2/FMA for the elementwise kernels
+  Kernels kernels = Kernels::kPortable;
   ThreadPool pool;
   GraphBuilder builder;
   GraphBatch batch;
@@ -625,9 +743,9 @@ struct InferenceEngine::Impl {
   mutable std::atomic<std::int64_t> flops{0};
 
   void counted_gemm(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init,
-                    bool relu, bool use_simd) const {
+                    bool relu) const {
     flops.fetch_add(2LL * m * d.in * d.out, std::memory_order_relaxed);
-    gemm(d, m, a, lda, c, ldc, init, relu, use_simd);
+    gemm(d, m, a, lda, c, ldc, init, relu, kernels);
   }
 
   // Workspace (grows, never shrinks).
@@ -650,6 +768,9 @@ struct InferenceEngine::Impl {
         normalizers(data.normalizers),
         options(checked(opts)),
         simd(opts.simd && cpu_has_avx2_fma()),
+        kernels(!simd                              ? Kernels::kPortable
+                : opts.avx512 && cpu_has_avx512f() ? Kernels::kAvx512
+                                                   : Kernels::kAvx2),
         pool(options.threads),
         builder(data.config) {
     const int width =
@@ -669,6 +790,7 @@ struct InferenceEngine::Impl {
     slot_used.assign(2 + model.max_step_levels, 0);
     stats.threads = options.threads;
     stats.simd = simd;
+    stats.avx512 = kernels == Kernels::kAvx512;
   }
 
   static EngineOptions checked(EngineOptions o) {
@@ -869,10 +991,10 @@ struct InferenceEngine::Impl {
     for (size_t i = 0; i < t.layers.size(); ++i) {
       const Dense& d = t.layers[i];
       if (i + 1 < t.layers.size()) {
-        counted_gemm(d, m, cur, d.in, next, d.out, Init::kBias, true, simd);
+        counted_gemm(d, m, cur, d.in, next, d.out, Init::kBias, true);
         std::swap(cur, next);
       } else {
-        counted_gemm(d, m, cur, d.in, out, d.out, Init::kBias, false, simd);
+        counted_gemm(d, m, cur, d.in, out, d.out, Init::kBias, false);
       }
     }
     if (!t.norm_weight.empty()) layer_norm_rows(out, m, t.out(), t.norm_weight, t.norm_bias, simd);
@@ -886,7 +1008,7 @@ struct InferenceEngine::Impl {
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, rows - r0);
       fill(r0, m, s.input.data());
       counted_gemm(mlp.first, m, s.input.data(), mlp.first.in, s.h1.data(), mlp.first.out,
-                   Init::kBias, true, simd);
+                   Init::kBias, true);
       run_tail(mlp.tail, m, s.h1.data(), s.h2.data(),
                out + static_cast<size_t>(r0) * mlp.tail.out());
     });
@@ -914,7 +1036,7 @@ struct InferenceEngine::Impl {
         a = g;
       }
       counted_gemm(mlp.node_projection, m, a, lat, proj + static_cast<size_t>(i0) * h2, h2,
-                   Init::kZero, false, simd);
+                   Init::kZero, false);
     });
     // Edges in receiver-aligned chunks: gather + edge part + ReLU, the rest of the MLP, then the
     // residual update and the scatter-add while the messages are in cache.
@@ -933,7 +1055,7 @@ struct InferenceEngine::Impl {
           e = g;
         }
         float* pre = s.h1.data();
-        counted_gemm(mlp.edge_part, m, e, lat, pre, h, Init::kBias, false, simd);
+        counted_gemm(mlp.edge_part, m, e, lat, pre, h, Init::kBias, false);
         for (int i = 0; i < m; ++i) {
           const float* pd = proj + static_cast<size_t>(plan.local_receivers[q0 + i]) * h2;
           const float* ps = proj + static_cast<size_t>(plan.local_senders[q0 + i]) * h2 + h;
@@ -965,11 +1087,11 @@ struct InferenceEngine::Impl {
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, num_nodes - r0);
       float* v = node_latent.data() + static_cast<size_t>(r0) * lat;
       float* pre = s.h1.data();
-      counted_gemm(mlp.slots[0], m, v, lat, pre, h, Init::kBias, false, simd);
+      counted_gemm(mlp.slots[0], m, v, lat, pre, h, Init::kBias, false);
       for (size_t slot = 1; slot < mlp.slots.size(); ++slot) {
         if (!slot_used[slot]) continue;
         float* in = sums.data() + (slot - 1) * slot_size + static_cast<size_t>(r0) * lat;
-        counted_gemm(mlp.slots[slot], m, in, lat, pre, h, Init::kAccumulate, false, simd);
+        counted_gemm(mlp.slots[slot], m, in, lat, pre, h, Init::kAccumulate, false);
         std::memset(in, 0, sizeof(float) * static_cast<size_t>(m) * lat);
       }
       relu_rows(pre, static_cast<size_t>(m) * h);
@@ -1069,7 +1191,7 @@ struct InferenceEngine::Impl {
       Scratch& s = scratch[worker];
       const int r0 = task * options.block_rows, m = std::min(options.block_rows, c - r0);
       counted_gemm(dec.first, m, node_latent.data() + static_cast<size_t>(r0) * lat, lat,
-                   s.h1.data(), dec.first.out, Init::kBias, true, simd);
+                   s.h1.data(), dec.first.out, Init::kBias, true);
       run_tail(dec.tail, m, s.h1.data(), s.h2.data(), s.out.data());
       for (int i = 0; i < m; ++i) {
         for (int k = 0; k < 3; ++k) {

@@ -256,6 +256,32 @@ TEST(InferenceEngine, ResultDoesNotDependOnThreadsOrBlockSize) {
   EXPECT_LT(max_abs_diff(portable.forward(batch), reference), 1e-5 * max_abs(reference));
 }
 
+// The AVX-512 matrix kernels (where the CPU has AVX512F) against the AVX2 ones: the same fused
+// multiply-adds in the same order, so the same bits. Latent 48 is three 16-column panels: one
+// pair and one single; blocks of 16 rows leave partial tiles.
+TEST(InferenceEngine, Avx512KernelsGiveTheAvx2Bits) {
+  const Scenes s;
+  NetworkConfig config = small_config();
+  config.latent_size = 48;
+  const ModelData model = random_model(config, &s, 11);
+  EngineOptions options;
+  options.block_rows = 16;
+  options.avx512 = false;
+  InferenceEngine avx2(model, options);
+  EXPECT_FALSE(avx2.stats().avx512);
+  options.avx512 = true;
+  InferenceEngine widest(model, options);
+#if defined(__x86_64__)
+  EXPECT_EQ(widest.stats().avx512, __builtin_cpu_supports("avx512f") != 0);
+#endif
+  std::vector<Points> out;
+  widest.predict({s.with_body, s.bare}, &out);
+  const GraphBatch batch = widest.last_batch();
+  const std::vector<float> reference = avx2.forward(batch);
+  EXPECT_EQ(widest.forward(batch), reference);
+  EXPECT_GT(max_abs(reference), 0.0f);
+}
+
 TEST(InferenceEngine, SkippingTheBodyIsIdenticalToRunningItOnZeroEdges) {
   const Scenes s;
   const ModelData model = random_model(small_config(), &s, 3);

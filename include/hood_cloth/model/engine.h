@@ -36,6 +36,9 @@ struct EngineOptions {
   bool skip_unused = true;
   /// Use the AVX2/FMA kernels when the CPU has them (else portable Eigen kernels).
   bool simd = true;
+  /// With simd: the matrix products on AVX-512 kernels when the CPU has AVX512F (else AVX2/FMA).
+  /// Same results up to float rounding; false keeps AVX2, to compare.
+  bool avx512 = true;
 };
 
 /// What the last step did and what the engine holds.
@@ -54,6 +57,7 @@ struct EngineStats {
   std::size_t buffer_bytes = 0;  ///< capacity of the workspace buffers, bytes
   int threads = 1;               ///< threads in use
   bool simd = false;             ///< whether the AVX2/FMA kernels are in use
+  bool avx512 = false;           ///< whether the matrix products run on the AVX-512 kernels
 };
 
 /// Runs a trained HOOD network on garment batches. Not thread-safe: one engine per caller (it
