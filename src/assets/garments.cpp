@@ -254,9 +254,11 @@ GarmentAsset make_cape(const Mannequin& m, const TubeDesign& d, double half_angl
 }
 
 // The towel: a flat 0.5 m square in the plane x = 1 between the grippers' rest poses, hanging
-// down from them; the vertices within 1.5 cm of each top corner follow its gripper.
+// down from them; the vertices within 3.5 cm of each top corner follow its gripper (a gripper's
+// fingers close on a corner, not on a point: with 1.5 cm, 4 vertices, the edges at the grip
+// carried the towel's weight at up to 37% stretch).
 GarmentAsset make_towel() {
-  constexpr double kSide = 0.5, kIntervals = 36;
+  constexpr double kSide = 0.5, kIntervals = 36, kGrip = 0.035;
   const auto grippers = gripper_rest_poses();
   const Vec3 left = grippers[0].second.translation(), right = grippers[1].second.translation();
   const int rows_count =
@@ -278,7 +280,7 @@ GarmentAsset make_towel() {
     PinSet pin{c == 0 ? "left_corner" : "right_corner", grippers[c].first, {}};
     const Vec3 corner = grippers[c].second.translation();
     for (int v = 0; v < g.rest.num_vertices(); ++v) {
-      if ((g.rest.vertices.row(v).transpose() - corner).norm() < 0.015) pin.vertices.push_back(v);
+      if ((g.rest.vertices.row(v).transpose() - corner).norm() < kGrip) pin.vertices.push_back(v);
     }
     g.pins.push_back(pin);
   }
@@ -378,8 +380,10 @@ std::vector<GarmentAsset> make_default_garments() {
   out.push_back(make_towel());
   out.back().description =
       "0.5 m square towel hanging in the plane x = 1 m, its top corners held by gripper_left "
-      "(+y) and gripper_right (-y). Terry cloth.";
-  out.back().material = material(0.45, 30000.0, 50000.0, 1.0e-4);
+      "(+y) and gripper_right (-y). Linen tea towel.";
+  // Light and as stiff as HOOD's training range allows (its largest mu and lambda): a heavy,
+  // soft terry towel (0.45 kg/m^2, mu 30 kPa) stretched 33-37% at the grips in the wave.
+  out.back().material = material(0.2, 63636.0, 93334.0, 1.0e-4);
   for (auto& g : out) number_by_first_use(g);
   return out;
 }

@@ -156,12 +156,12 @@ TEST(DefaultGarments, PinsAndMaterials) {
   const GarmentAsset& towel = garment("towel");
   const auto grippers = gripper_rest_poses();
   for (size_t c = 0; c < 2; ++c) {
-    EXPECT_GE(towel.pins[c].vertices.size(), 3u);
-    EXPECT_LE(towel.pins[c].vertices.size(), 6u);
+    EXPECT_GE(towel.pins[c].vertices.size(), 6u);
+    EXPECT_LE(towel.pins[c].vertices.size(), 10u);
     double nearest = 1;
     for (int v : towel.pins[c].vertices) {
       const double d = (vertex(towel.rest, v) - grippers[c].second.translation()).norm();
-      EXPECT_LT(d, 0.015);
+      EXPECT_LT(d, 0.035);
       nearest = std::min(nearest, d);
     }
     EXPECT_LT(nearest, 1e-12);
