@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <string>
 #include <thread>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -228,6 +230,12 @@ __attribute__((target("avx2,fma"))) void micro_kernel(int k, const float* a, int
   }
 }
 
+// The kernels of 1 .. N rows (index rows - 1), for the rows left after the full tiles.
+template <std::size_t... R>
+constexpr auto tail_kernels(std::index_sequence<R...>) {
+  return std::array{&micro_kernel<static_cast<int>(R) + 1>...};
+}
+
 __attribute__((target("avx2,fma"))) void gemm_simd(const Dense& d, int m, const float* a, int lda,
                                                    float* c, int ldc, Init init, bool relu) {
   const float* bias = d.bias.empty() ? nullptr : d.bias.data();
@@ -242,24 +250,9 @@ __attribute__((target("avx2,fma"))) void gemm_simd(const Dense& d, int m, const 
     }
     const float* ai = a + i * lda;
     float* ci = cp + i * ldc;
-    switch (m - i) {
-      case 5:
-        micro_kernel<5>(d.in, ai, lda, b, bp, ci, ldc, init, relu);
-        break;
-      case 4:
-        micro_kernel<4>(d.in, ai, lda, b, bp, ci, ldc, init, relu);
-        break;
-      case 3:
-        micro_kernel<3>(d.in, ai, lda, b, bp, ci, ldc, init, relu);
-        break;
-      case 2:
-        micro_kernel<2>(d.in, ai, lda, b, bp, ci, ldc, init, relu);
-        break;
-      case 1:
-        micro_kernel<1>(d.in, ai, lda, b, bp, ci, ldc, init, relu);
-        break;
-      default:
-        break;
+    if (i < m) {
+      static constexpr auto tails = tail_kernels(std::make_index_sequence<kTileRows - 1>());
+      tails[static_cast<size_t>(m - i - 1)](d.in, ai, lda, b, bp, ci, ldc, init, relu);
     }
   }
 }
@@ -306,6 +299,11 @@ __attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, 
   }
 }
 
+template <int NP, std::size_t... R>
+constexpr auto tail_kernels_512(std::index_sequence<R...>) {
+  return std::array{&micro_kernel_512<static_cast<int>(R) + 1, NP>...};
+}
+
 // Rows of one group of NP panels: full tiles of kTileRows512 rows, then the remainder.
 template <int NP>
 __attribute__((target("avx512f"))) void gemm_panels_512(int k, int m, const float* a, int lda,
@@ -319,30 +317,10 @@ __attribute__((target("avx512f"))) void gemm_panels_512(int k, int m, const floa
   }
   const float* ai = a + i * lda;
   float* ci = c + i * ldc;
-  switch (m - i) {
-    case 7:
-      micro_kernel_512<7, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 6:
-      micro_kernel_512<6, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 5:
-      micro_kernel_512<5, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 4:
-      micro_kernel_512<4, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 3:
-      micro_kernel_512<3, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 2:
-      micro_kernel_512<2, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    case 1:
-      micro_kernel_512<1, NP>(k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
-      break;
-    default:
-      break;
+  if (i < m) {
+    static constexpr auto tails =
+        tail_kernels_512<NP>(std::make_index_sequence<kTileRows512 - 1>());
+    tails[static_cast<size_t>(m - i - 1)](k, ai, lda, b, panel_stride, bias, ci, ldc, init, relu);
   }
 }
 
