@@ -1,0 +1,6 @@
+name: towel
+mesh: package://hood_cloth/data/garments/towel.obj
+material: {area_density: 0.45, mu: 30000, lambda: 50000, bending: 0.0001}
+pins:
+  - {name: left_corner, frame: gripper_left, vertices: [0, 1, 2, 3, 4, 5, 6, 7, 75, 76, 77, 78, 112, 113, 114, 115, 150, 151]}
+  - {name: right_corner, frame: gripper_right, vertices: [67, 68, 69, 70, 71, 72, 73, 74, 108, 109, 110, 111, 146, 147, 148, 149, 185, 186]}
