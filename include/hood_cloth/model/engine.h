@@ -37,7 +37,8 @@ struct EngineOptions {
   /// Use the AVX2/FMA kernels when the CPU has them (else portable Eigen kernels).
   bool simd = true;
   /// With simd: the matrix products on AVX-512 kernels when the CPU has AVX512F (else AVX2/FMA).
-  /// Same results up to float rounding; false keeps AVX2, to compare.
+  /// The same bits as AVX2 (the same fused multiply-adds in the same order); false keeps AVX2,
+  /// to compare.
   bool avx512 = true;
 };
 
