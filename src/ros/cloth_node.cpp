@@ -101,6 +101,29 @@ ClothNode::ClothNode(ros::NodeHandle nh, ros::NodeHandle private_nh, const std::
 
 ClothNode::~ClothNode() = default;
 
+ClothNode::Impl::~Impl() {
+  // Members are destroyed in reverse order of declaration: the mutex and the outputs before the
+  // input subscription, so a callback still running on a spinner thread would publish on
+  // destroyed publishers (seen under ASan: "isLatched() on an invalid Publisher" when a test
+  // destroyed the node right after receiving its mesh, inside the callback's publish()). Taking
+  // the mutex waits for the callback in flight; each shutdown below waits for its own callbacks
+  // (roscpp's callback queue) and queues no new ones.
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    shutting_down = true;
+  }
+  input_sub.shutdown();
+  diagnostics_timer.stop();
+  for (ros::ServiceServer* s : {&reset_srv, &attach_srv, &detach_srv, &material_srv}) s->shutdown();
+  reconfigure.reset();
+  tf_listener.reset();
+  for (GarmentOutput& o : outputs) {
+    o.marker.shutdown();
+    o.mesh.shutdown();
+    o.points.shutdown();
+  }
+}
+
 ClothNode::Impl::Impl(ros::NodeHandle nh_in, ros::NodeHandle pnh_in, const std::string& name_in)
     : nh(nh_in), pnh(pnh_in), name(name_in), updater(nh_in, pnh_in, name_in) {
   XmlRpc::XmlRpcValue ns;
@@ -277,6 +300,7 @@ int ClothNode::Impl::count_readers() const {
 }
 
 void ClothNode::Impl::update_subscription() {
+  if (shutting_down) return;
   const bool want = !params.lazy_subscribe || count_readers() > 0;
   if (want && !input_sub) {
     const auto hints = ros::TransportHints().tcpNoDelay();

@@ -82,6 +82,9 @@ struct NodeStats {
 
 struct ClothNode::Impl {
   Impl(ros::NodeHandle nh, ros::NodeHandle pnh, const std::string& name);
+  /// Stops every source of callbacks (input, timer, services, reconfigure, tf, publishers'
+  /// reader callbacks) before the members they use are destroyed.
+  ~Impl();
 
   // --- setup (cloth_node.cpp)
   void load_body_and_model();
@@ -174,6 +177,7 @@ struct ClothNode::Impl {
   };
   std::map<std::string, ProblemLog> problem_log;
   bool sleeping = false;
+  bool shutting_down = false;  // set by ~Impl: reader changes no longer (re)subscribe the input
 
   mutable std::mutex mutex;
 };
