@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,21 @@ double relative_difference(const ModelData& a, const ModelData& b) {
   return scale > 0 ? diff / scale : diff;
 }
 
+// The `total` column of a hood_train log.csv, one value per row.
+std::vector<double> total_losses(const std::string& csv_path) {
+  std::istringstream in(slurp(csv_path));
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<double> totals;
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cell;
+    for (int k = 0; k < 5; ++k) std::getline(row, cell, ',');  // column 4: total
+    totals.push_back(std::stod(cell));
+  }
+  return totals;
+}
+
 TEST(Distributed, TwoProcessesMatchOneWithTheCombinedBatchAndResumeAcrossCounts) {
   testing::TempDir dir;
   const std::string config = dir.write("tiny.yaml", kTinyConfig);
@@ -118,10 +134,24 @@ TEST(Distributed, TwoProcessesMatchOneWithTheCombinedBatchAndResumeAcrossCounts)
   const ModelData m1 = load_model(one + "/model.safetensors");
   const ModelData m2 = load_model(two + "/model.safetensors");
   EXPECT_EQ(m2.metadata.at("trainer.iteration"), "8");
-  // Float rounding only: the gradients are summed in another order (measured: 3e-7 of the
-  // largest parameter after 6 updates).
+  // The same batches through the same parameters: the losses of the first updates (rows 2-4,
+  // after the 2 warm-up iterations) agree to float rounding (measured: 2e-8 relative). A rank's
+  // gradient lost, or a sequence drawn differently, shows here.
+  const std::vector<double> loss1 = total_losses(one + "/log.csv");
+  const std::vector<double> loss2 = total_losses(two + "/log.csv");
+  ASSERT_EQ(loss1.size(), 8u);
+  ASSERT_EQ(loss2.size(), 8u);
+  for (size_t it = 2; it <= 4; ++it) {
+    EXPECT_NEAR(loss2[it], loss1[it], 1e-6 * std::abs(loss1[it])) << "iteration " << it;
+  }
+  // The parameters agree to a few Adam steps, not to rounding: Adam moves every parameter by
+  // about the learning rate per update whatever its gradient's size, so one whose gradient is
+  // rounding-sized can step either way (the gradients are summed in another order, and the
+  // warm-up's normaliser sums are added across ranks). Measured after 6 updates at a learning
+  // rate of 2e-3: 1.7e-4 to 6.1e-4 of the largest parameter (3e-7 with the towel's earlier
+  // 4-vertex pin sets, whose batches happened to have no such gradients).
   const double d12 = relative_difference(m1, m2);
-  EXPECT_LT(d12, 1e-5) << "2 processes vs 1, relative parameter difference";
+  EXPECT_LT(d12, 3e-3) << "2 processes vs 1, relative parameter difference";
   // The combined normaliser statistics are those of the single process.
   EXPECT_NEAR(m2.normalizers.node.count(), m1.normalizers.node.count(), 0.5);
   // Rank 0 alone wrote the log: one header and 8 rows.
