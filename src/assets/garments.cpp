@@ -287,9 +287,10 @@ GarmentAsset make_towel() {
   return g;
 }
 
-// Renumbers the vertices in the order the triangles first use them. A mesh loader that builds
-// vertices face corner by face corner and then welds them (assimp's OBJ importer does) returns
-// exactly this order, so the pin indices stay valid through an OBJ round trip.
+// Renumbers the vertices in the order the triangles first use them. load_mesh() keeps an OBJ's
+// vertex order, and so does a loader that builds vertices face corner by face corner and then
+// welds them (assimp's OBJ importer), on a file in this order: the pin indices stay valid
+// through an OBJ round trip whichever reads it.
 void number_by_first_use(GarmentAsset& g) {
   const int n = g.rest.num_vertices();
   std::vector<int> new_index(static_cast<size_t>(n), -1);

@@ -1,4 +1,5 @@
 // load_mesh() and weld_vertices().
+#include <assimp/BaseImporter.h>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "hood_cloth/mesh/mesh.h"
+#include "read_obj.h"
 #include "read_ply.h"
 
 namespace hood_cloth {
@@ -182,6 +184,13 @@ void check_options(const std::string& name, const MeshLoadOptions& options) {
 void configure(Assimp::Importer& importer) {
   // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  // OBJ and PLY files are read by the project's readers (read_obj.h, read_ply.h). assimp would
+  // still try its own on a file whose format it guesses from the content, so both are taken out
+  // of this importer (which hands their ownership back: UnregisterLoader does not delete).
+  for (const char* extension : {"obj", "ply"}) {
+    Assimp::BaseImporter* reader = importer.GetImporter(extension);
+    if (reader != nullptr && importer.UnregisterLoader(reader) == aiReturn_SUCCESS) delete reader;
+  }
 }
 
 // Reading: ValidateDataStructure rejects, among others, face indices out of range, which a
@@ -263,11 +272,34 @@ TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
   return finish_mesh(vertices, triangles, name, options);
 }
 
-/// A PLY file held in memory, read by read_ply() (not assimp: see read_ply.h).
-TriMesh mesh_from_ply(const char* data, size_t size, const std::string& name,
-                      const MeshLoadOptions& options) {
-  const detail::PlyTriangles ply = detail::read_ply(data, size, name);
-  return finish_mesh(ply.vertices, ply.triangles, name, options);
+/// Which reader a file goes to.
+enum class Reader { kPly, kObj, kAssimp };
+
+/// The reader of a file whose first bytes are `head` (the whole file, or at least its first
+/// kSniffBytes) and whose format hint (an extension without the dot) is `format`: PLY by its magic
+/// number whatever the hint, then PLY or OBJ by the hint, then, with no hint or one assimp does
+/// not know, OBJ by its first statement; assimp for everything else.
+Reader pick_reader(const char* head, size_t size, const std::string& format) {
+  if (detail::ply_magic_offset(head, size) != std::string::npos) return Reader::kPly;
+  if (detail::is_ply_extension(format)) return Reader::kPly;
+  if (detail::is_obj_extension(format)) return Reader::kObj;
+  if ((format.empty() || !Assimp::Importer().IsExtensionSupported("." + format)) &&
+      detail::looks_like_obj(head, size)) {
+    return Reader::kObj;
+  }
+  return Reader::kAssimp;
+}
+
+// Enough of a file for pick_reader(): an OBJ's first statement comes after its comments, which
+// exporters keep to a few lines.
+constexpr size_t kSniffBytes = 64 * 1024;
+
+/// A PLY or OBJ file held in memory, read by the project's readers (read_ply.h, read_obj.h).
+TriMesh mesh_from_own_reader(Reader reader, const char* data, size_t size, const std::string& name,
+                             const MeshLoadOptions& options) {
+  const detail::FileTriangles file = reader == Reader::kPly ? detail::read_ply(data, size, name)
+                                                            : detail::read_obj(data, size, name);
+  return finish_mesh(file.vertices, file.triangles, name, options);
 }
 
 }  // namespace
@@ -279,25 +311,19 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
   {
-    // A PLY file (by its magic number, or by its extension) is read whole by read_ply(). Only
-    // the leading blank bytes are read to tell.
+    // PLY and OBJ files are read whole by the project's readers; the first bytes tell.
     std::ifstream in(path, std::ios::binary);
-    std::string bytes;
-    size_t blanks = 0;
-    constexpr size_t kChunk = 4096;
-    while (in && bytes.size() - blanks < 3) {
-      const size_t old = bytes.size();
-      bytes.resize(old + kChunk);
-      in.read(bytes.data() + old, static_cast<std::streamsize>(kChunk));
-      bytes.resize(old + static_cast<size_t>(in.gcount()));
-      while (blanks < bytes.size() && detail::is_ply_leading_blank(bytes[blanks])) ++blanks;
-    }
+    std::string bytes(kSniffBytes, '\0');
+    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    bytes.resize(static_cast<size_t>(in.gcount()));
+    if (in.bad()) fail(path, "cannot read the file");
     const std::string extension = std::filesystem::path(path).extension().string();
-    if (detail::ply_magic_offset(bytes.data(), bytes.size()) != std::string::npos ||
-        (extension.size() > 1 && detail::is_ply_extension(extension.substr(1)))) {
+    const Reader reader =
+        pick_reader(bytes.data(), bytes.size(), extension.empty() ? "" : extension.substr(1));
+    if (reader != Reader::kAssimp) {
       bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
       if (in.bad()) fail(path, "cannot read the file");
-      return mesh_from_ply(bytes.data(), bytes.size(), path, options);
+      return mesh_from_own_reader(reader, bytes.data(), bytes.size(), path, options);
     }
   }
   Assimp::Importer importer;
@@ -319,10 +345,8 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
          fmt::format("invalid format hint '{}' (an extension such as obj, ply, stl)", format));
   }
   const char* bytes = static_cast<const char*>(data);
-  if (detail::ply_magic_offset(bytes, size) != std::string::npos ||
-      detail::is_ply_extension(format)) {
-    return mesh_from_ply(bytes, size, name, options);
-  }
+  const Reader reader = pick_reader(bytes, std::min(size, kSniffBytes), format);
+  if (reader != Reader::kAssimp) return mesh_from_own_reader(reader, bytes, size, name, options);
   Assimp::Importer importer;
   configure(importer);
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());

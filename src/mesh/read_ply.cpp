@@ -25,12 +25,6 @@ namespace {
   throw MeshError(fmt::format("{}: {}", name, reason));
 }
 
-bool iequals(std::string_view a, std::string_view b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(x & 0xff) == std::tolower(y & 0xff);
-         });
-}
-
 struct ScalarType {
   int bytes = 0;
   bool integer = false;
@@ -374,35 +368,9 @@ class BinaryBody {
   const std::string& name_;
 };
 
-// Splits the polygon `corners` into triangles (see read_ply()).
-void triangulate(const std::vector<int>& corners, const std::vector<Vec3>& vertices,
-                 std::vector<std::array<int, 3>>& triangles) {
-  const size_t n = corners.size();
-  if (n < 3) return;
-  if (n == 4) {
-    const Vec3& a = vertices[corners[0]];
-    const Vec3& b = vertices[corners[1]];
-    const Vec3& c = vertices[corners[2]];
-    const Vec3& d = vertices[corners[3]];
-    // The diagonal a-c is inside the quad when b and d lie on opposite sides of it.
-    const Vec3 normal = (c - a).cross(d - b);
-    const double side_b = normal.dot((c - a).cross(b - a));
-    const double side_d = normal.dot((c - a).cross(d - a));
-    if (!(side_b * side_d > 0.0)) {
-      triangles.push_back({corners[0], corners[1], corners[2]});
-      triangles.push_back({corners[0], corners[2], corners[3]});
-    } else {
-      triangles.push_back({corners[1], corners[2], corners[3]});
-      triangles.push_back({corners[1], corners[3], corners[0]});
-    }
-    return;
-  }
-  for (size_t k = 1; k + 1 < n; ++k) triangles.push_back({corners[0], corners[k], corners[k + 1]});
-}
-
 template <class Body>
-PlyTriangles read_body(const Header& header, Body& body) {
-  PlyTriangles out;
+FileTriangles read_body(const Header& header, Body& body) {
+  FileTriangles out;
   std::vector<int> polygon_corners;  // every face's corners, back to back
   std::vector<size_t> polygon_ends;  // where each face's corners end
   for (const Element& e : header.elements) {
@@ -446,21 +414,7 @@ PlyTriangles read_body(const Header& header, Body& body) {
     triangulate(corners, out.vertices, out.triangles);
     begin = end;
   }
-  // As for the other formats, only vertices a triangle uses are kept (in file order here).
-  std::vector<int> new_index(out.vertices.size(), -1);
-  for (const auto& t : out.triangles) {
-    for (const int v : t) new_index[v] = 0;
-  }
-  int kept = 0;
-  for (size_t v = 0; v < new_index.size(); ++v) {
-    if (new_index[v] < 0) continue;
-    out.vertices[kept] = out.vertices[v];
-    new_index[v] = kept++;
-  }
-  out.vertices.resize(kept);
-  for (auto& t : out.triangles) {
-    for (int& v : t) v = new_index[v];
-  }
+  keep_used_vertices(out);  // as for the other formats, in file order
   return out;
 }
 
@@ -478,7 +432,7 @@ size_t ply_magic_offset(const char* data, size_t size) {
   return size - i >= 3 && iequals(std::string_view(data + i, 3), "ply") ? i : std::string::npos;
 }
 
-PlyTriangles read_ply(const char* data, size_t size, const std::string& name) {
+FileTriangles read_ply(const char* data, size_t size, const std::string& name) {
   const size_t magic = ply_magic_offset(data, size);
   if (magic == std::string::npos) {
     fail(name, "cannot parse: not a PLY file (it does not start with 'ply')");

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "hood_cloth/core/types.h"
+#include "file_triangles.h"
 
 namespace hood_cloth {
 namespace detail {
@@ -26,24 +26,16 @@ bool is_ply_extension(const std::string& extension);
 /// Whether `c` is one of the bytes ply_magic_offset() skips.
 bool is_ply_leading_blank(char c);
 
-/// The triangles of a PLY file: file units, indices into `vertices`.
-struct PlyTriangles {
-  std::vector<Vec3> vertices;  ///< x, y, z of the vertices a triangle uses, in file order
-  std::vector<std::array<int, 3>> triangles;  ///< every face, polygons split (see read_ply())
-};
-
 /// Reads the `size` bytes of a whole PLY file (ASCII, binary little or big endian) at `data`:
 /// the x, y, z properties of the "vertex" element and the "vertex_indices" (or "vertex_index")
-/// list of the "face" element; other elements and properties are checked and skipped. A quad is
-/// split along the diagonal that keeps both triangles on the same side (a concave quad too);
-/// larger polygons are split as a fan from their first corner (convex polygons). Faces of fewer
-/// than three corners are skipped.
+/// list of the "face" element; other elements and properties are checked and skipped. Polygons
+/// are split by triangulate(); faces of fewer than three corners are skipped.
 /// Throws MeshError naming `name` and the line (ASCII) or byte offset (binary) for: no PLY magic
 /// number, a malformed header (the PLY specification's line structure, element counts more than
 /// the bytes after it can hold), no vertex element or no x, y, z, a body that ends early, a
 /// value that is not a number, a list length that is not a non-negative integer, a face index
 /// that is not an integer in [0, vertex count).
-PlyTriangles read_ply(const char* data, size_t size, const std::string& name);
+FileTriangles read_ply(const char* data, size_t size, const std::string& name);
 
 }  // namespace detail
 }  // namespace hood_cloth

@@ -49,30 +49,33 @@ struct MeshLoadOptions {
   MeshValidationOptions validation;
 };
 
-/// Loads a triangle mesh through assimp (OBJ, STL ascii and binary, COLLADA, glTF/GLB and the
-/// other formats assimp reads) or, for PLY (ascii and binary, told by its "ply" magic number or
-/// its extension), through the project's own checked reader (assimp's hung, or asked for
-/// 32 GiB, on malformed files). Polygons are triangulated, point and line primitives dropped,
-/// all sub-meshes of the file merged (with the node transforms of the scene applied, so an
+/// Loads a triangle mesh. PLY (ascii and binary, told by its "ply" magic number or its
+/// extension) and Wavefront OBJ (told by its extension or, with none that assimp knows, by its
+/// first statement) are read by the project's own checked readers (assimp 5.2's hung, asked for 32
+/// GiB or crashed on malformed files); STL (ascii and binary), COLLADA, glTF/GLB and the other
+/// formats assimp reads go through assimp. Polygons are triangulated, point and line primitives
+/// dropped, all sub-meshes of the file merged (with the node transforms of the scene applied, so an
 /// instanced mesh appears once per node), vertices welded by position (options.weld_tolerance),
 /// then, with options.validate, validated and repaired as validate_mesh() does with `path` as
 /// the name. Units and frame: see the top of this file; coordinates are file units times
 /// options.scale. assimp stores coordinates as 32-bit floats, so coordinates loaded through it
-/// have float precision (about 1e-7 relative); PLY coordinates keep the file's precision.
+/// have float precision (about 1e-7 relative); OBJ and PLY coordinates keep the file's
+/// precision, and their vertices keep the file's order (those on no triangle dropped).
 /// Throws MeshError naming `path` when the file is missing, cannot be parsed (a PLY file is
 /// checked whole before anything is allocated: its header's line structure, element counts the
 /// rest of the file can hold, list lengths, face indices against the vertex count, each value a
-/// number), references vertices it does not have, holds no triangles, fails validation, or when
-/// the options are invalid.
+/// number; an OBJ file statement by statement, as src/mesh/read_obj.h lists), references
+/// vertices it does not have, holds no triangles, fails validation, or when the options are
+/// invalid.
 TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
 
 /// As load_mesh(), from the `size` bytes of a mesh file held in memory at `data` (a file received
 /// over the network, a fuzzer's input). `format` is the extension that picks the reader ("obj",
-/// "ply", "stl", "dae", "glb", ...; letters and digits, no dot); "" lets assimp guess from the
-/// content. Bytes that start like PLY are read as PLY whatever the hint. References to other
-/// files (an OBJ's material library, a glTF's external buffers) do not resolve. `name` stands
-/// for the file in error messages. Throws MeshError naming `name` for no bytes, an invalid
-/// `format`, and as load_mesh() does.
+/// "ply", "stl", "dae", "glb", ...; letters and digits, no dot); "" guesses from the content
+/// (OBJ by its first statement, else assimp). Bytes that start like PLY are read as PLY whatever
+/// the hint. References to other files (an OBJ's material library, a glTF's external buffers) do
+/// not resolve. `name` stands for the file in error messages. Throws MeshError naming `name` for no
+/// bytes, an invalid `format`, and as load_mesh() does.
 TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& format,
                               const std::string& name, const MeshLoadOptions& options = {});
 
