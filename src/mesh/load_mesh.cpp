@@ -1,6 +1,7 @@
 // load_mesh() and weld_vertices().
 #include <assimp/BaseImporter.h>
 #include <assimp/config.h>
+#include <assimp/importerdesc.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <fmt/format.h>
@@ -15,6 +16,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <system_error>
 #include <unordered_map>
@@ -181,14 +183,32 @@ void check_options(const std::string& name, const MeshLoadOptions& options) {
   }
 }
 
+// The formats assimp reads for hood_cloth (their extensions); OBJ and PLY have the project's
+// own readers (read_obj.h, read_ply.h).
+constexpr const char* kAssimpFormats[] = {"stl", "dae", "gltf", "glb"};
+
+bool is_assimp_format(const std::string& extension) {
+  return std::any_of(std::begin(kAssimpFormats), std::end(kAssimpFormats),
+                     [&](const char* f) { return detail::iequals(extension, f); });
+}
+
 void configure(Assimp::Importer& importer) {
   // Keep the file's axes: assimp would otherwise rotate a Z_UP COLLADA file into Y-up.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  // OBJ and PLY files are read by the project's readers (read_obj.h, read_ply.h). assimp would
-  // still try its own on a file whose format it guesses from the content, so both are taken out
-  // of this importer (which hands their ownership back: UnregisterLoader does not delete).
-  for (const char* extension : {"obj", "ply"}) {
-    Assimp::BaseImporter* reader = importer.GetImporter(extension);
+  // Only the readers of kAssimpFormats stay: assimp tries every reader it has on a file whose
+  // format it guesses from the content, and fuzz_mesh found its OBJ reader crashing and its
+  // Quick3D reader asking for 2 TB. UnregisterLoader hands the reader back (it does not delete).
+  std::vector<Assimp::BaseImporter*> unused;
+  for (size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    const aiImporterDesc* info = importer.GetImporterInfo(i);
+    bool keep = false;
+    if (info != nullptr && info->mFileExtensions != nullptr) {
+      std::istringstream extensions(info->mFileExtensions);  // space-separated
+      for (std::string e; extensions >> e;) keep = keep || is_assimp_format(e);
+    }
+    if (!keep) unused.push_back(importer.GetImporter(i));
+  }
+  for (Assimp::BaseImporter* reader : unused) {
     if (reader != nullptr && importer.UnregisterLoader(reader) == aiReturn_SUCCESS) delete reader;
   }
 }
@@ -272,21 +292,30 @@ TriMesh mesh_from_scene(const aiScene& scene, const std::string& name,
   return finish_mesh(vertices, triangles, name, options);
 }
 
+/// Why assimp read nothing: its reason, and the formats there are when `format` is none of them.
+std::string parse_failure(const Assimp::Importer& importer, const std::string& format) {
+  std::string why = fmt::format("cannot parse: {}", importer.GetErrorString());
+  if (!is_assimp_format(format)) {
+    why += fmt::format(
+        " ({}: hood_cloth reads OBJ, PLY, STL, COLLADA .dae and glTF .gltf/.glb)",
+        format.empty() ? std::string("no format given") : fmt::format("format '{}'", format));
+  }
+  return why;
+}
+
 /// Which reader a file goes to.
 enum class Reader { kPly, kObj, kAssimp };
 
 /// The reader of a file whose first bytes are `head` (the whole file, or at least its first
 /// kSniffBytes) and whose format hint (an extension without the dot) is `format`: PLY by its magic
-/// number whatever the hint, then PLY or OBJ by the hint, then, with no hint or one assimp does
-/// not know, OBJ by its first statement; assimp for everything else.
+/// number whatever the hint, then PLY or OBJ by the hint, then, with no hint or one not of
+/// kAssimpFormats, OBJ by its first statement; assimp for everything else (which guesses among
+/// kAssimpFormats by the content when the hint is none of them).
 Reader pick_reader(const char* head, size_t size, const std::string& format) {
   if (detail::ply_magic_offset(head, size) != std::string::npos) return Reader::kPly;
   if (detail::is_ply_extension(format)) return Reader::kPly;
   if (detail::is_obj_extension(format)) return Reader::kObj;
-  if ((format.empty() || !Assimp::Importer().IsExtensionSupported("." + format)) &&
-      detail::looks_like_obj(head, size)) {
-    return Reader::kObj;
-  }
+  if (!is_assimp_format(format) && detail::looks_like_obj(head, size)) return Reader::kObj;
   return Reader::kAssimp;
 }
 
@@ -310,6 +339,8 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) fail(path, "file does not exist");
   if (!std::filesystem::is_regular_file(status)) fail(path, "not a regular file");
+  const std::string dot_extension = std::filesystem::path(path).extension().string();
+  const std::string extension = dot_extension.empty() ? "" : dot_extension.substr(1);
   {
     // PLY and OBJ files are read whole by the project's readers; the first bytes tell.
     std::ifstream in(path, std::ios::binary);
@@ -317,9 +348,7 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     bytes.resize(static_cast<size_t>(in.gcount()));
     if (in.bad()) fail(path, "cannot read the file");
-    const std::string extension = std::filesystem::path(path).extension().string();
-    const Reader reader =
-        pick_reader(bytes.data(), bytes.size(), extension.empty() ? "" : extension.substr(1));
+    const Reader reader = pick_reader(bytes.data(), bytes.size(), extension);
     if (reader != Reader::kAssimp) {
       bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
       if (in.bad()) fail(path, "cannot read the file");
@@ -330,7 +359,7 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   configure(importer);
   const aiScene* scene = importer.ReadFile(path, kReadFlags);
   if (scene != nullptr) scene = post_process(importer, path);
-  if (scene == nullptr) fail(path, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  if (scene == nullptr) fail(path, parse_failure(importer, extension));
   return mesh_from_scene(*scene, path, options);
 }
 
@@ -351,7 +380,7 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
   configure(importer);
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());
   if (scene != nullptr) scene = post_process(importer, name);
-  if (scene == nullptr) fail(name, fmt::format("cannot parse: {}", importer.GetErrorString()));
+  if (scene == nullptr) fail(name, parse_failure(importer, format));
   return mesh_from_scene(*scene, name, options);
 }
 

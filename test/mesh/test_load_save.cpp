@@ -566,6 +566,30 @@ TEST(WeldVertices, MergesWithinToleranceAcrossCellBoundaries) {
   EXPECT_EQ(m.faces.row(0), Eigen::RowVector3i(0, 1, 1));
 }
 
+// assimp reads dozens of formats and, given no format, tries every reader on the content:
+// fuzz_mesh found its Quick3D reader asking for 2 TB (fuzz/corpus/mesh/regress_q3d_allocation_2tb)
+// and its OBJ reader crashing. Only OBJ, PLY, STL, COLLADA and glTF are read; anything else is
+// an error naming the formats there are.
+TEST(LoadMesh, OnlyTheSupportedFormatsAreRead) {
+  std::ifstream in(std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_q3d_allocation_2tb",
+                   std::ios::binary);
+  ASSERT_TRUE(in) << "the regression input is missing";
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  const std::string file = bytes.str().substr(1);  // the first byte is the harness's selector
+  ASSERT_EQ(file.rfind("quick3ds", 0), 0u);
+  expect_mesh_error(
+      [&] { load_mesh_from_memory(file.data(), file.size(), "", "mem"); }, "mem",
+      {"cannot parse", "no format given: hood_cloth reads OBJ, PLY, STL, COLLADA .dae"});
+  TempDir dir;
+  const std::string q3s = dir.write("model.q3s", file);
+  expect_mesh_error([&] { load_mesh(q3s); }, q3s, {"format 'q3s': hood_cloth reads OBJ, PLY"});
+  const std::string off = dir.write("square.off",
+                                    "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n"
+                                    "3 0 1 2\n3 0 2 3\n");
+  expect_mesh_error([&] { load_mesh(off); }, off, {"format 'off'"});
+}
+
 TEST(WeldVertices, ZeroToleranceMergesOnlyIdenticalPositions) {
   TriMesh m;
   m.vertices.resize(4, 3);
