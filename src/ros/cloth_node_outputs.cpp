@@ -128,10 +128,12 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
     const double max_speed =
         x.rows() > 0 ? ((x - state.x_prev[g]) / model.config.dt).rowwise().norm().maxCoeff() : 0.0;
     unconverged = unconverged || (state.frame > 0 && !r.newton.converged);
-    status.add(name_g + ": energy [J]", r.newton.energy.total());
+    if (r.energy_reported) status.add(name_g + ": energy [J]", r.newton.energy.total());
     if (model.network) {
       // How far the prediction is from the implicit step's optimum (0 there).
-      status.add(name_g + ": potential gradient at the prediction [J/m]", r.newton.gradient_norm);
+      if (r.energy_reported) {
+        status.add(name_g + ": potential gradient at the prediction [J/m]", r.newton.gradient_norm);
+      }
       status.add(name_g + ": network steps replaced by Newton",
                  g < state.fallback_steps.size() ? state.fallback_steps[g] : 0);
       if (r.fallback) {

@@ -40,10 +40,14 @@ struct GarmentStats {
   double iterations = 0, max_iterations = 0, seconds = 0;
   double max_penetration = 0, worst_relative_residual = 0;
   double max_stretch = 0, max_compression = 0;  // max |l/l_rest - 1| is the larger of the two
-  double energy = 0, gradient_norm = 0;         // sums over the steps (J, J/m)
+  double energy = 0, gradient_norm = 0;         // sums over the steps that report them (J, J/m)
+  long energy_steps = 0;                        // those steps (solver.report_energy)
   void add(const GarmentStepReport& r) {
-    energy += r.newton.energy.total();
-    gradient_norm += r.newton.gradient_norm;
+    if (r.energy_reported) {
+      energy += r.newton.energy.total();
+      gradient_norm += r.newton.gradient_norm;
+      ++energy_steps;
+    }
     ++steps;
     nan_steps += r.finite ? 0 : 1;
     fallback_steps += r.fallback ? 1 : 0;
@@ -144,7 +148,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
           "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},{}"
           "\n",
           state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
-          residual, r.newton.energy.total(), r.max_edge_stretch,
+          residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
           1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback, deepest_link,
@@ -221,11 +225,14 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     const auto& name = model.garments[g].name;
     const double mean_iters = s.steps ? s.iterations / s.steps : 0.0;
     const double ms = s.steps ? 1e3 * s.seconds / s.steps : 0.0;
+    // null when no step computed it (solver.report_energy off)
+    const nlohmann::json mean_energy =
+        s.energy_steps ? nlohmann::json(s.energy / s.energy_steps) : nlohmann::json();
     auto& out = summary["garments"][name];
     out = {{"vertices", model.garments[g].cloth.num_vertices()},
            {"steps", s.steps},
            {"mean_step_ms", ms},
-           {"mean_energy_j", s.steps ? s.energy / s.steps : 0.0},
+           {"mean_energy_j", mean_energy},
            {"max_penetration_m", s.max_penetration},
            {"max_edge_strain", std::max(s.max_stretch, s.max_compression)},
            {"max_edge_stretch", s.max_stretch},
@@ -235,7 +242,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     if (network) {
       // The batch's prediction time (shared by the garments), and how far the predictions are
       // from the implicit step's optimum (the potential's gradient over the free DOFs).
-      out["mean_gradient_norm"] = s.steps ? s.gradient_norm / s.steps : 0.0;
+      out["mean_gradient_norm"] = s.energy_steps ? nlohmann::json(s.gradient_norm / s.energy_steps)
+                                                 : nlohmann::json();  // report_energy off
       out["fallback_steps"] = s.fallback_steps;  // replaced by Newton (scene key fallback)
     } else {
       out["mean_newton_iterations"] = mean_iters;
@@ -248,7 +256,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
         model.garments[g].cloth.num_vertices(), s.steps,
         network ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms, 1e3 * s.max_penetration,
         100 * s.max_stretch, 100 * s.max_compression, s.nan_steps,
-        s.steps ? s.energy / s.steps : 0.0);
+        s.energy_steps ? s.energy / s.energy_steps : std::nan(""));
     failures += s.nan_steps > 0;
     if (network && s.fallback_steps > 0) {
       fmt::print("{:<12} {} of {} network steps rejected and replaced by Newton's (fallback)\n", "",

@@ -247,8 +247,11 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   if (state.fallback_steps.size() != num_garments) state.fallback_steps.assign(num_garments, 0);
   if (state.body_drift.size() != num_garments) state.body_drift.assign(num_garments, 0.0);
   awake_.assign(num_garments, 1);
+  prepared_.assign(num_garments, 0);
   // Pin targets at t+1 and the potential of every awake garment: Newton minimises it, the
-  // network's prediction is measured with it.
+  // network's prediction is measured with it (unless network.report_energy is off: then it is
+  // prepared only when the fallback needs Newton's step).
+  const bool prepare_all = !engine_ || model_.config.network.report_energy;
   for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
@@ -297,7 +300,10 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       inputs.body.faces = &model_.body_faces;
       inputs.body.bvh_at_t = &bvh_curr_;
     }
-    w.potential->prepare(inputs);
+    if (prepare_all) {
+      w.potential->prepare(inputs);
+      prepared_[g] = 1;
+    }
   }
   if (engine_) {
     predict_network(state, next, has_body);
@@ -308,6 +314,7 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       // Coasting: the natural first guess of an implicit step.
       w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
       state.last_reports[g].newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+      state.last_reports[g].energy_reported = true;
     }
   }
   for (size_t g = 0; g < num_garments; ++g) {
@@ -349,8 +356,13 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
         report.fallback = true;
         report.fallback_reason = reason;
         ++state.fallback_steps[g];
+        if (!prepared_[g]) {
+          w.potential->prepare(w.inputs);
+          prepared_[g] = 1;
+        }
         w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
         report.newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+        report.energy_reported = true;
         measure();
         if (!report.finite) {
           w.x_next = state.x_curr[g];
@@ -417,7 +429,8 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     r = NewtonReport();
     r.seconds = seconds;
     r.converged = true;
-    if (!w.x_next.allFinite()) continue;  // reported as not finite by step()
+    state.last_reports[g].energy_reported = prepared_[g] != 0;
+    if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
     w.potential->value(w.x_next, &r.energy);
     w.potential->gradient(w.x_next, gradient_);
     double squared = gradient_.squaredNorm();

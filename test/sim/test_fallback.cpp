@@ -32,14 +32,15 @@ struct GuardScene {
     weights = dir.file("m.safetensors");
     save_model(model, weights);
   }
-  std::string scene(const std::string& solver, const std::string& extra) const {
+  std::string scene(const std::string& solver, const std::string& extra,
+                    const std::string& solver_extra = "") const {
     return dir.write(solver + ".yaml",
                      "frames:\n  - {name: hand}\n"
                      "garments:\n"
                      "  - name: cloth\n    mesh: cloth.obj\n"
                      "    pins: [{name: edge, frame: hand, vertices: [0, 5]}]\n"
                      "solver: {type: " +
-                         solver + ", weights: m.safetensors}\n" + extra);
+                         solver + ", weights: m.safetensors" + solver_extra + "}\n" + extra);
   }
 };
 
@@ -69,6 +70,7 @@ void expect_newton_steps(const std::string& network_scene, const std::string& ne
     EXPECT_TRUE(r.finite);
     EXPECT_EQ(a.x_curr[0], b.x_curr[0]) << "step " << k;
     EXPECT_GT(r.newton.iterations, 0);
+    EXPECT_TRUE(r.energy_reported);  // Newton's report, whatever solver.report_energy says
     EXPECT_EQ(a.fallback_steps[0], k);
   }
 }
@@ -92,6 +94,10 @@ TEST(NetworkFallback, StrainBeyondTheBoundIsReplacedAndWithinItKept) {
   // Any stretch at all breaks a bound of 1e-9: every step is Newton's.
   expect_newton_steps(s.scene("network", "fallback: {max_edge_strain: 1.0e-9}\n"),
                       s.scene("newton", ""), "edge strain");
+  // Without the energy report the potential is prepared only for the fallback: same steps.
+  expect_newton_steps(
+      s.scene("network", "fallback: {max_edge_strain: 1.0e-9}\n", ", report_energy: false"),
+      s.scene("newton", ""), "edge strain");
   // Within loose bounds the random network's steps stand (it is garbage: the default bound of
   // 100% strain replaces them).
   const SceneModel model = SceneModel::build(SceneConfig::load(

@@ -155,6 +155,35 @@ TEST(NetworkSolver, StepsWithoutNaN) {
   EXPECT_GT((state.x_curr[1] - model.garments[1].cloth.rest).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+// solver.report_energy: false skips the potential at the prediction: the same steps, bit for
+// bit, with the energy and gradient left out of the report.
+TEST(NetworkSolver, WithoutTheEnergyReportTheStepsAreTheSame) {
+  const NetworkScene s(", report_energy: false");
+  const SceneConfig quiet = SceneConfig::load(s.scene);
+  EXPECT_FALSE(quiet.network.report_energy);
+  SceneConfig full = quiet;
+  full.network.report_energy = true;
+  const SceneModel quiet_model = model_with_body(quiet), full_model = model_with_body(full);
+  Simulator a(full_model), b(quiet_model);
+  SceneState sa, sb;
+  a.reset(sa);
+  b.reset(sb);
+  for (int k = 1; k <= 10; ++k) {
+    a.step(sa, frame_at(full_model, k));
+    b.step(sb, frame_at(quiet_model, k));
+    for (size_t g = 0; g < full_model.garments.size(); ++g) {
+      ASSERT_EQ(sa.x_curr[g], sb.x_curr[g]) << "garment " << g << " step " << k;
+      const GarmentStepReport &ra = sa.last_reports[g], &rb = sb.last_reports[g];
+      EXPECT_TRUE(ra.energy_reported);
+      EXPECT_GT(ra.newton.gradient_norm, 0.0);
+      EXPECT_FALSE(rb.energy_reported);
+      EXPECT_EQ(rb.newton.gradient_norm, 0.0);
+      EXPECT_EQ(ra.max_edge_strain, rb.max_edge_strain);
+      EXPECT_EQ(ra.max_penetration, rb.max_penetration);
+    }
+  }
+}
+
 TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
   const NetworkScene s;
   const SceneModel model = model_with_body(SceneConfig::load(s.scene));

@@ -58,6 +58,12 @@ struct ExternalFrameConfig {
 struct NetworkSolverConfig {
   std::string weights;  ///< absolute path of the .safetensors model ("" none)
   int threads = 1;      ///< engine threads, the caller's included (0: one per hardware thread)
+  /// Evaluate the incremental potential at each prediction for the step's report (its energy
+  /// terms and the gradient norm over the free DOFs, GarmentStepReport::newton). false skips
+  /// that and the potential's per-step preparation (contact queries), which then runs only when
+  /// the fallback guard needs Newton's step: a live node's saving. Scene key
+  /// `solver: {report_energy: ...}`.
+  bool report_energy = true;
 };
 
 /// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and

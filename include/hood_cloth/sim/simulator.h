@@ -92,10 +92,12 @@ struct GarmentStepReport {
   /// Newton: the solve's report. Network: energy (IncrementalPotential terms at the prediction,
   /// J), gradient_norm (J/m, free DOFs: how far the prediction is from the implicit step's
   /// optimum), seconds (wall time of the step's batched prediction, shared by its garments) and
-  /// converged (true); iterations 0.
+  /// converged (true); iterations 0. With network.report_energy false, energy and gradient_norm
+  /// are not computed (energy_reported false) unless the fallback ran Newton's step.
   NewtonReport newton;
-  double max_penetration = 0;  ///< m, deepest garment vertex inside the body (>= 0)
-  double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
+  bool energy_reported = true;  ///< newton.energy and newton.gradient_norm hold this step's values
+  double max_penetration = 0;   ///< m, deepest garment vertex inside the body (>= 0)
+  double max_edge_strain = 0;   ///< max |l/l_rest - 1| over mesh edges
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
   double max_edge_stretch = 0, max_edge_compression = 0;
@@ -181,7 +183,8 @@ class Simulator {
   PointGrid body_grid_;
   bool grid_built_ = false;
   Eigen::VectorXd gradient_;
-  std::vector<char> awake_;  // per garment, this step
+  std::vector<char> awake_;     // per garment, this step
+  std::vector<char> prepared_;  // per garment: its potential is prepared for this step
   void predict_network(SceneState& state, const BodyFrame& next, bool has_body);
   // Pins within rest.body_speed of the held state and the body near the garment moving less
   // than that from t to t+1 (its largest displacement there, m, in *body_move).
