@@ -26,6 +26,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -98,6 +99,7 @@ struct Received {
   std::map<std::string, sensor_msgs::PointCloud2::ConstPtr> clouds;
   diagnostic_msgs::DiagnosticArray::ConstPtr diagnostics;
   long non_finite = 0;
+  std::map<std::string, long> mesh_messages;  // by garment, every one received
 };
 
 // The client's side of the node: inputs, outputs, services.
@@ -128,6 +130,7 @@ class Harness {
           "/hood_cloth/" + g + "/mesh", 100, [this, g](const GarmentMesh::ConstPtr& m) {
             std::lock_guard<std::mutex> lock(received_.mutex);
             received_.meshes[g][m->header.stamp.toNSec()] = m;
+            ++received_.mesh_messages[g];
             if (!finite(*m)) ++received_.non_finite;
           }));
       subs_.push_back(nh_.subscribe<visualization_msgs::Marker>(
@@ -224,6 +227,10 @@ class Harness {
   long non_finite() {
     std::lock_guard<std::mutex> lock(received_.mutex);
     return received_.non_finite;
+  }
+  long mesh_messages(const std::string& g) {
+    std::lock_guard<std::mutex> lock(received_.mutex);
+    return received_.mesh_messages[g];
   }
 
   // One body frame: grippers (and optional extra frames) on tf at t and, displaced, half a
@@ -482,6 +489,59 @@ TEST(ClothNode, TimeGoingBackwardsResets) {
   const double t1 = t0 - 5.0;
   expect_at_rest(harness->frame(t1, 0.0, kLeftRest, kRightRest));
   for (int k = 1; k < 5; ++k) harness->frame(t1 + k * kDt, 0.0, kLeftRest, kRightRest);
+}
+
+// The time and motion faults a robot's inputs have: a one-second pause (under time/max_gap,
+// 2 s here) is stepped through, a longer one restarts from rest; a repeated stamp is not
+// stepped or answered again; an infinite joint position is ignored like a NaN one; the grippers
+// and the arm jumping absurdly far in one frame (100 m, 1000 rad) never make a published
+// garment non-finite. The node keeps serving after each.
+TEST(ClothNode, TimeAndMotionFaultsNeverStopTheNode) {
+  ASSERT_TRUE(harness->reset());
+  const long non_finite = harness->non_finite();
+  double t = harness->fresh_time();
+  const auto walk = [&](int frames) {
+    for (int k = 0; k < frames; ++k, t += kDt) {
+      harness->frame(t, 0.05 * k, translation(0.6, 0.2, 1.4 - 0.005 * k), kRightRest);
+    }
+  };
+  walk(5);
+  t += 1.0;  // a one-second gap
+  const auto after_pause = harness->frame(t, 0.0, kLeftRest, kRightRest);
+  ASSERT_TRUE(after_pause.count("towel"));
+  EXPECT_GT(
+      (to_points(*after_pause.at("towel")) - rest_mesh("towel").vertices).cwiseAbs().maxCoeff(),
+      1e-6)
+      << "a pause shorter than time/max_gap must not reset";
+  t += kDt;
+  walk(3);
+  t += 3.0;  // longer than time/max_gap: from rest again
+  expect_at_rest(harness->frame(t, 0.0, kLeftRest, kRightRest));
+  t += kDt;
+  walk(3);
+
+  // The same stamp again: not stepped, not answered twice.
+  const double last = t - kDt;
+  const long before = harness->mesh_messages("towel");
+  harness->publish_tf("base", Isometry::Identity(), last);
+  harness->publish_joints(last, {"arm_joint"}, {0.4});
+  walk(1);  // the next frame is answered once: the repeat published nothing
+  EXPECT_EQ(harness->mesh_messages("towel"), before + 1);
+
+  // An infinite joint position: that joint keeps its last value, the frame is answered.
+  for (const char* side : {"gripper_left", "gripper_right"}) {
+    harness->publish_tf(side, std::string(side) == "gripper_left" ? kLeftRest : kRightRest, t);
+  }
+  harness->publish_tf("base", Isometry::Identity(), t);
+  harness->publish_joints(t, {"arm_joint"}, {std::numeric_limits<double>::infinity()});
+  EXPECT_TRUE(harness->answer(t).has_value()) << "infinite joint position";
+  t += kDt;
+
+  // An absurd jump and back.
+  harness->frame(t, 1000.0, translation(100.6, 0.2, 1.4), translation(100.6, -0.2, 1.4));
+  t += kDt;
+  walk(5);
+  EXPECT_EQ(harness->non_finite(), non_finite);
 }
 
 TEST(ClothNode, DetachReleasesAndAttachGrabs) {
