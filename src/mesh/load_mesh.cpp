@@ -12,6 +12,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -376,11 +377,14 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
   const char* bytes = static_cast<const char*>(data);
   const Reader reader = pick_reader(bytes, std::min(size, kSniffBytes), format);
   if (reader != Reader::kAssimp) return mesh_from_own_reader(reader, bytes, size, name, options);
+  // assimp tells a binary glTF by its hint only, not by its magic number.
+  const std::string hint =
+      format.empty() && size >= 4 && std::memcmp(bytes, "glTF", 4) == 0 ? "glb" : format;
   Assimp::Importer importer;
   configure(importer);
-  const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, format.c_str());
+  const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, hint.c_str());
   if (scene != nullptr) scene = post_process(importer, name);
-  if (scene == nullptr) fail(name, parse_failure(importer, format));
+  if (scene == nullptr) fail(name, parse_failure(importer, hint));
   return mesh_from_scene(*scene, name, options);
 }
 

@@ -363,6 +363,9 @@ TEST(LoadMesh, GlbBinaryContainer) {
   TempDir dir;
   const std::string path = dir.write("squares.glb", glb);
   expect_same_surface(load_mesh(path), two_placed_squares());
+  // In memory with no format hint, the magic number tells.
+  expect_same_surface(load_mesh_from_memory(glb.data(), glb.size(), "", "mem"),
+                      two_placed_squares());
 }
 
 TEST(LoadMesh, FailsOnMissingFile) {

@@ -72,10 +72,11 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
 /// As load_mesh(), from the `size` bytes of a mesh file held in memory at `data` (a file received
 /// over the network, a fuzzer's input). `format` is the extension that picks the reader ("obj",
 /// "ply", "stl", "dae", "glb", ...; letters and digits, no dot); "" guesses from the content
-/// (OBJ by its first statement, else assimp). Bytes that start like PLY are read as PLY whatever
-/// the hint. References to other files (an OBJ's material library, a glTF's external buffers) do
-/// not resolve. `name` stands for the file in error messages. Throws MeshError naming `name` for no
-/// bytes, an invalid `format`, and as load_mesh() does.
+/// (OBJ by its first statement, binary glTF by its magic number, else assimp). Bytes that start
+/// like PLY are read as PLY whatever the hint. References to other files (an OBJ's material
+/// library, a glTF's external buffers) do not resolve. `name` stands for the file in error
+/// messages. Throws MeshError naming `name` for no bytes, an invalid `format`, and as load_mesh()
+/// does.
 TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& format,
                               const std::string& name, const MeshLoadOptions& options = {});
 
