@@ -156,5 +156,16 @@ void expect_mesh_error(Fn&& fn, const std::string& name, const std::vector<std::
   }
 }
 
+/// The mesh file `bytes` loaded by load_mesh_from_memory() with the format hint `hint`, as "mem".
+inline TriMesh load_bytes(const std::string& bytes, const std::string& hint) {
+  return load_mesh_from_memory(bytes.data(), bytes.size(), hint, "mem");
+}
+
+/// Expects load_bytes(bytes, hint) to throw MeshError naming "mem" with every string of `parts`.
+inline void expect_bytes_error(const std::string& bytes, const std::string& hint,
+                               const std::vector<std::string>& parts) {
+  expect_mesh_error([&] { load_bytes(bytes, hint); }, "mem", parts);
+}
+
 }  // namespace test
 }  // namespace hood_cloth

@@ -18,11 +18,11 @@ using test::square;
 using test::TempDir;
 
 TriMesh from_bytes(const std::string& bytes, const std::string& hint = "obj") {
-  return load_mesh_from_memory(bytes.data(), bytes.size(), hint, "mem");
+  return test::load_bytes(bytes, hint);
 }
 
 void expect_error(const std::string& bytes, const std::vector<std::string>& parts) {
-  expect_mesh_error([&] { from_bytes(bytes); }, "mem", parts);
+  test::expect_bytes_error(bytes, "obj", parts);
 }
 
 const char* const kSquareVertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
