@@ -304,6 +304,48 @@ std::string parse_failure(const Assimp::Importer& importer, const std::string& f
   return why;
 }
 
+/// Whether `data` starts with the magic number of a binary glTF (GLB).
+bool is_glb(const char* data, size_t size) {
+  return size >= 4 && std::memcmp(data, "glTF", 4) == 0;
+}
+
+/// Checks the header and chunk lengths of a binary glTF (GLB) of `size` bytes before assimp reads
+/// it: assimp 5.2 allocates whatever a chunk header claims (fuzz_mesh: 1.6 GB for a file of 798
+/// bytes). Throws MeshError naming `name`.
+void check_glb(const char* data, size_t size, const std::string& name) {
+  const auto u32 = [&](size_t at) {  // little-endian, as GLB is
+    std::uint32_t v = 0;
+    for (int b = 3; b >= 0; --b) v = (v << 8) | static_cast<unsigned char>(data[at + b]);
+    return v;
+  };
+  const auto bad = [&](const std::string& why) { fail(name, "malformed GLB: " + why); };
+  if (size < 12) bad(fmt::format("{} bytes, shorter than the 12-byte header", size));
+  const std::uint32_t version = u32(4), length = u32(8);
+  if (length > size) bad(fmt::format("the header says {} bytes, the file has {}", length, size));
+  if (version == 1) {
+    if (length < 20)
+      bad(fmt::format("{} bytes, shorter than the 20-byte version 1 header", length));
+    if (u32(12) > length - 20) {
+      bad(fmt::format("JSON content of {} bytes past the {} bytes", u32(12), length));
+    }
+    return;
+  }
+  if (version != 2) bad(fmt::format("version {} (assimp reads 1 and 2)", version));
+  size_t at = 12;
+  int chunk = 0;
+  for (; at < length; ++chunk) {
+    if (length - at < 8)
+      bad(fmt::format("chunk {} at byte {}: its header runs past the end", chunk, at));
+    const std::uint32_t n = u32(at);
+    if (n > length - at - 8) {
+      bad(fmt::format("chunk {} at byte {} claims {} bytes, {} are left", chunk, at, n,
+                      length - at - 8));
+    }
+    at += 8 + static_cast<size_t>(n);
+  }
+  if (chunk == 0) bad("no JSON chunk");
+}
+
 /// Which reader a file goes to.
 enum class Reader { kPly, kObj, kAssimp };
 
@@ -350,10 +392,15 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     bytes.resize(static_cast<size_t>(in.gcount()));
     if (in.bad()) fail(path, "cannot read the file");
     const Reader reader = pick_reader(bytes.data(), bytes.size(), extension);
-    if (reader != Reader::kAssimp) {
+    const bool glb = is_glb(bytes.data(), bytes.size());
+    if (reader != Reader::kAssimp || glb) {
       bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
       if (in.bad()) fail(path, "cannot read the file");
-      return mesh_from_own_reader(reader, bytes.data(), bytes.size(), path, options);
+      if (reader != Reader::kAssimp) {
+        return mesh_from_own_reader(reader, bytes.data(), bytes.size(), path, options);
+      }
+      // A binary glTF holds its buffers: read from memory once its chunks are checked.
+      return load_mesh_from_memory(bytes.data(), bytes.size(), "glb", path, options);
     }
   }
   Assimp::Importer importer;
@@ -378,8 +425,9 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
   const Reader reader = pick_reader(bytes, std::min(size, kSniffBytes), format);
   if (reader != Reader::kAssimp) return mesh_from_own_reader(reader, bytes, size, name, options);
   // assimp tells a binary glTF by its hint only, not by its magic number.
-  const std::string hint =
-      format.empty() && size >= 4 && std::memcmp(bytes, "glTF", 4) == 0 ? "glb" : format;
+  const bool glb = is_glb(bytes, size);
+  if (glb) check_glb(bytes, size, name);
+  const std::string hint = format.empty() && glb ? "glb" : format;
   Assimp::Importer importer;
   configure(importer);
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kReadFlags, hint.c_str());

@@ -368,6 +368,44 @@ TEST(LoadMesh, GlbBinaryContainer) {
                       two_placed_squares());
 }
 
+// assimp 5.2 allocates whatever a GLB chunk header claims: fuzz_mesh made it ask for 1.6 GB
+// (fuzz/corpus/mesh/regress_glb_chunk_length_1_6gb). The header and chunks are checked first.
+TEST(LoadMesh, GlbHeadersAndChunkLengthsAreChecked) {
+  std::string json = gltf_json(R"({"byteLength": 60})");
+  json.resize((json.size() + 3) / 4 * 4, ' ');
+  const std::string bin = gltf_buffer();
+  const auto glb = [&](std::uint32_t version, std::uint32_t length, std::uint32_t json_length) {
+    std::string out = "glTF";
+    put_u32(out, version);
+    put_u32(out, length);
+    put_u32(out, json_length);
+    out += "JSON" + json;
+    put_u32(out, static_cast<std::uint32_t>(bin.size()));
+    return out + std::string("BIN\0", 4) + bin;
+  };
+  const auto total = static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + bin.size());
+  const auto json_size = static_cast<std::uint32_t>(json.size());
+  const auto error = [](const std::string& bytes, const std::vector<std::string>& parts) {
+    expect_mesh_error([&] { load_mesh_from_memory(bytes.data(), bytes.size(), "", "mem"); }, "mem",
+                      parts);
+  };
+  error(glb(2, total, 0x6C6F633C), {"malformed GLB: chunk 0 at byte 12 claims 1819239228 bytes, "});
+  error(glb(2, total + 1, json_size), {"the header says " + std::to_string(total + 1)});
+  error(glb(3, total, json_size), {"version 3"});
+  error(glb(2, total, json_size).substr(0, 10), {"shorter than the 12-byte header"});
+  TempDir dir;
+  const std::string path = dir.write("lying.glb", glb(2, total, json_size + 4));
+  expect_mesh_error([&] { load_mesh(path); }, path, {"malformed GLB: chunk 1 at byte"});
+
+  std::ifstream in(
+      std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_glb_chunk_length_1_6gb",
+      std::ios::binary);
+  ASSERT_TRUE(in) << "the regression input is missing";
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  error(bytes.str().substr(1), {"malformed GLB"});  // the first byte is the harness's selector
+}
+
 TEST(LoadMesh, FailsOnMissingFile) {
   TempDir dir;
   const std::string path = dir.file("absent.obj");
