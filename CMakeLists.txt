@@ -78,7 +78,7 @@ function(hood_concern_library name)
 endfunction()
 
 # ---- core: no roscpp, no libtorch ----
-hood_concern_library(mesh DEPS assimp::assimp)
+hood_concern_library(mesh DEPS assimp::assimp nlohmann_json::nlohmann_json)
 hood_concern_library(spatial DEPS hood_cloth_mesh)
 hood_concern_library(body DEPS hood_cloth_mesh hood_cloth_spatial urdfdom::urdfdom_model yaml-cpp)
 hood_concern_library(assets DEPS hood_cloth_body hood_cloth_mesh)

@@ -63,7 +63,7 @@ function(hood_fuzz_concern name)
   target_link_libraries(hood_${name} PUBLIC ${ARG_DEPS} fmt::fmt Threads::Threads)
 endfunction()
 
-hood_fuzz_concern(mesh DEPS assimp::assimp)
+hood_fuzz_concern(mesh DEPS assimp::assimp nlohmann_json::nlohmann_json)
 hood_fuzz_concern(spatial DEPS hood_mesh)
 hood_fuzz_concern(body DEPS hood_mesh hood_spatial urdfdom::urdfdom_model yaml-cpp)
 hood_fuzz_concern(physics DEPS hood_mesh hood_spatial ${CHOLMOD_LIBRARY}

@@ -6,6 +6,7 @@
 #include <assimp/scene.h>
 #include <fmt/format.h>
 #include <assimp/Importer.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -346,6 +347,79 @@ void check_glb(const char* data, size_t size, const std::string& name) {
   if (chunk == 0) bad("no JSON chunk");
 }
 
+/// The JSON chunk of a GLB that check_glb() accepted.
+std::string_view glb_json(const char* data) {
+  std::uint32_t n = 0;
+  for (int b = 3; b >= 0; --b) n = (n << 8) | static_cast<unsigned char>(data[12 + b]);
+  return std::string_view(data + 20, n);
+}
+
+/// Checks what assimp 5.2's glTF 2.0 reader takes on trust in the JSON of a glTF file (`text`):
+/// every mesh primitive has a POSITION accessor, its indices (if any) an accessor, both in
+/// range, and as many vertices as its mode needs (1 point, 2 for lines, 3 for triangles):
+/// assimp computes a line strip's count - 1 segments, a triangle strip's count - 2, unsigned,
+/// and fuzz_mesh made it allocate 64 GiB for a line strip of no vertices. With `must_be_gltf`
+/// (a GLB's JSON chunk, a file named or hinted glTF) text that is not JSON (UTF-8, as glTF
+/// requires) is an error too; otherwise text that is not a glTF 2.0 document is left to assimp.
+/// Throws MeshError naming `name`.
+void check_gltf_json(std::string_view text, const std::string& name, bool must_be_gltf) {
+  using nlohmann::json;
+  const json doc = json::parse(text.begin(), text.end(), nullptr, false);
+  if (doc.is_discarded() && must_be_gltf) {
+    fail(name, "malformed glTF: not a JSON document (glTF is UTF-8 JSON)");
+  }
+  if (!doc.is_object() || !doc.contains("asset") || !doc.contains("meshes")) return;
+  const json& asset = doc["asset"];
+  if (!asset.is_object() || !asset.contains("version") || !asset["version"].is_string() ||
+      asset["version"].get<std::string>().rfind('2', 0) != 0) {
+    return;  // glTF 1.0 names its accessors by string
+  }
+  const auto bad = [&](const std::string& why) { fail(name, "malformed glTF: " + why); };
+  const json& meshes = doc["meshes"];
+  const json accessors = doc.contains("accessors") ? doc["accessors"] : json::array();
+  if (!meshes.is_array() || !accessors.is_array()) bad("'meshes' and 'accessors' must be arrays");
+  // The vertex count of the accessor at `ref` (a primitive's attribute), checked.
+  const auto count_of = [&](const json& ref, const std::string& what) -> std::uint64_t {
+    if (!ref.is_number_unsigned() || ref.get<std::uint64_t>() >= accessors.size()) {
+      bad(fmt::format("{} is not an accessor index below {}", what, accessors.size()));
+    }
+    const json& accessor = accessors[ref.get<size_t>()];
+    if (!accessor.is_object() || !accessor.contains("count") ||
+        !accessor["count"].is_number_unsigned()) {
+      bad(fmt::format("accessor {} of {} has no unsigned 'count'", ref.get<size_t>(), what));
+    }
+    return accessor["count"].get<std::uint64_t>();
+  };
+  static constexpr int kMinVertices[] = {1, 2, 2, 2, 3, 3, 3};  // by mode 0 - 6
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    const json& mesh = meshes[m];
+    if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) {
+      bad(fmt::format("mesh {} has no 'primitives' array", m));
+    }
+    const json& primitives = mesh["primitives"];
+    for (size_t p = 0; p < primitives.size(); ++p) {
+      const json& primitive = primitives[p];
+      const std::string where = fmt::format("mesh {} primitive {}", m, p);
+      if (!primitive.is_object() || !primitive.contains("attributes") ||
+          !primitive["attributes"].is_object() || !primitive["attributes"].contains("POSITION")) {
+        bad(where + " has no POSITION attribute");
+      }
+      const json mode_value = primitive.contains("mode") ? primitive["mode"] : json(4);
+      if (!mode_value.is_number_integer() || mode_value.get<std::int64_t>() < 0 ||
+          mode_value.get<std::int64_t>() > 6) {
+        bad(where + ": 'mode' must be 0 - 6");
+      }
+      const auto mode = static_cast<int>(mode_value.get<std::int64_t>());
+      std::uint64_t count = count_of(primitive["attributes"]["POSITION"], where + " POSITION");
+      if (primitive.contains("indices")) count = count_of(primitive["indices"], where + " indices");
+      if (count < static_cast<std::uint64_t>(kMinVertices[mode])) {
+        bad(fmt::format("{}: mode {} needs at least {} vertices, it has {}", where, mode,
+                        kMinVertices[mode], count));
+      }
+    }
+  }
+}
+
 /// Which reader a file goes to.
 enum class Reader { kPly, kObj, kAssimp };
 
@@ -402,6 +476,11 @@ TriMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
       // A binary glTF holds its buffers: read from memory once its chunks are checked.
       return load_mesh_from_memory(bytes.data(), bytes.size(), "glb", path, options);
     }
+    if (detail::iequals(extension, "gltf")) {
+      bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      if (in.bad()) fail(path, "cannot read the file");
+      check_gltf_json(bytes, path, true);  // assimp reads it again, with its external buffers
+    }
   }
   Assimp::Importer importer;
   configure(importer);
@@ -426,7 +505,12 @@ TriMesh load_mesh_from_memory(const void* data, size_t size, const std::string& 
   if (reader != Reader::kAssimp) return mesh_from_own_reader(reader, bytes, size, name, options);
   // assimp tells a binary glTF by its hint only, not by its magic number.
   const bool glb = is_glb(bytes, size);
-  if (glb) check_glb(bytes, size, name);
+  if (glb) {
+    check_glb(bytes, size, name);
+    check_gltf_json(glb_json(bytes), name, true);
+  } else if (format.empty() || detail::iequals(format, "gltf")) {
+    check_gltf_json(std::string_view(bytes, size), name, !format.empty());
+  }
   const std::string hint = format.empty() && glb ? "glb" : format;
   Assimp::Importer importer;
   configure(importer);

@@ -406,6 +406,55 @@ TEST(LoadMesh, GlbHeadersAndChunkLengthsAreChecked) {
   error(bytes.str().substr(1), {"malformed GLB"});  // the first byte is the harness's selector
 }
 
+// assimp 5.2's glTF reader computes a line strip's count - 1 segments and a triangle strip's
+// count - 2 unsigned: fuzz_mesh made it allocate 64 GiB for a line strip without vertices
+// (fuzz/corpus/mesh/regress_glb_line_strip_no_vertices). Primitives are checked first.
+TEST(LoadMesh, GltfPrimitivesAreCheckedBeforeAssimpReadsThem) {
+  const std::string buffer = R"({"uri": "square.bin", "byteLength": 60})";
+  const auto with = [&](const std::string& primitive) {
+    std::string json = gltf_json(buffer);
+    const std::string original = R"({"attributes": {"POSITION": 0}, "indices": 1, "mode": 4})";
+    json.replace(json.find(original), original.size(), primitive);
+    return json;
+  };
+  TempDir dir;
+  dir.write("square.bin", gltf_buffer());
+  const auto error = [&](const std::string& primitive, const std::string& part) {
+    const std::string path = dir.write("bad.gltf", with(primitive));
+    expect_mesh_error([&] { load_mesh(path); }, path, {"malformed glTF: mesh 0 primitive 0", part});
+  };
+  error(R"({"attributes": {"NORMAL": 0}, "mode": 3})", "has no POSITION attribute");
+  error(R"({"attributes": {"POSITION": 7}})", "POSITION is not an accessor index below 2");
+  error(R"({"attributes": {"POSITION": 0}, "indices": -1})", "indices is not an accessor index");
+  error(R"({"attributes": {"POSITION": 0}, "mode": 9})", "'mode' must be 0 - 6");
+  // Two vertices make no triangle strip (count 2: assimp would make 2^32 - 1 faces of it).
+  std::string json = with(R"({"attributes": {"POSITION": 0}, "mode": 5})");
+  json.replace(json.find(R"("count": 4)"), 10, R"("count": 2)");
+  const std::string strip = dir.write("strip.gltf", json);
+  expect_mesh_error([&] { load_mesh(strip); }, strip,
+                    {"mode 5 needs at least 3 vertices, it has 2"});
+  // The same check in memory (no hint: the content tells) and inside a GLB.
+  const std::string no_position = with(R"({"attributes": {"NORMAL": 0}})");
+  expect_mesh_error(
+      [&] { load_mesh_from_memory(no_position.data(), no_position.size(), "", "mem"); }, "mem",
+      {"has no POSITION attribute"});
+  std::ifstream in(
+      std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_glb_line_strip_no_vertices",
+      std::ios::binary);
+  ASSERT_TRUE(in) << "the regression input is missing";
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  const std::string glb = bytes.str().substr(1);  // the first byte is the harness's selector
+  expect_mesh_error([&] { load_mesh_from_memory(glb.data(), glb.size(), "", "mem"); }, "mem",
+                    {"malformed glTF: not a JSON document"});  // its keys are not UTF-8
+  std::string fixed = glb;
+  for (size_t i = 20; i < 20 + 0x230; ++i) {  // its JSON chunk (560 bytes), UTF-8 now
+    if (static_cast<unsigned char>(fixed[i]) >= 0x80) fixed[i] = 'x';
+  }
+  expect_mesh_error([&] { load_mesh_from_memory(fixed.data(), fixed.size(), "", "mem"); }, "mem",
+                    {"malformed glTF: mesh 0 primitive 0 has no POSITION attribute"});
+}
+
 TEST(LoadMesh, FailsOnMissingFile) {
   TempDir dir;
   const std::string path = dir.file("absent.obj");
