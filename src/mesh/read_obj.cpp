@@ -40,7 +40,7 @@ class Lines {
   Lines(const char* data, size_t size) : data_(data), size_(size) {}
 
   // The next logical line, false at the end of the file.
-  bool next(std::string_view& line, int& number) {
+  bool next(std::string_view& line, std::int64_t& number) {
     if (pos_ >= size_) return false;
     number = physical_ + 1;
     joined_.clear();
@@ -71,7 +71,7 @@ class Lines {
   const char* data_;
   size_t size_;
   size_t pos_ = 0;
-  int physical_ = 0;
+  std::int64_t physical_ = 0;
   std::string joined_;
 };
 
@@ -99,7 +99,7 @@ bool parse_integer(std::string_view word, std::int64_t& value) {
 // negative from the vertices read so far, already resolved here to 0-based) and its line.
 struct PendingCorner {
   std::int64_t index;  // 0-based once resolved; may be >= the final count (checked at the end)
-  int line;
+  std::int64_t line;
 };
 
 }  // namespace
@@ -111,7 +111,7 @@ bool looks_like_obj(const char* data, size_t size) {
                                                      "p", "o",  "g",  "s",  "mtllib", "usemtl"};
   Lines lines(data, size);
   std::string_view line;
-  int number = 0;
+  std::int64_t number = 0;
   std::vector<std::string_view> words;
   while (lines.next(line, number)) {
     if (line.find('\0') != std::string_view::npos) return false;
@@ -126,7 +126,7 @@ bool looks_like_obj(const char* data, size_t size) {
 }
 
 FileTriangles read_obj(const char* data, size_t size, const std::string& name) {
-  const auto fail_at = [&](int line, const std::string& why) {
+  const auto fail_at = [&](std::int64_t line, const std::string& why) {
     throw MeshError(fmt::format("{}: malformed OBJ, line {}: {}", name, line, why));
   };
   const void* nul = std::memchr(data, '\0', size);
@@ -141,7 +141,7 @@ FileTriangles read_obj(const char* data, size_t size, const std::string& name) {
   std::vector<size_t> face_ends;       // where each face's corners end
   Lines lines(data, size);
   std::string_view line;
-  int number = 0;
+  std::int64_t number = 0;
   std::vector<std::string_view> words;
   while (lines.next(line, number)) {
     split_words(line, words);
