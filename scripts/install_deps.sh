@@ -11,18 +11,18 @@ packages=(
   clang libclang-rt-dev
   # ROS 1 from Debian's own packages
   catkin ros-message-generation ros-message-runtime
-  libroscpp-dev libroslib-dev rosout python3-roslaunch python3-rosmaster python3-rostopic python3-rosnode
+  libroscpp-dev libroslib-dev rosout python3-roslaunch python3-rosmaster python3-rostopic
   rosbash rospack-tools python3-catkin-pkg
   libstd-msgs-dev libgeometry-msgs-dev libsensor-msgs-dev libvisualization-msgs-dev
-  ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-visualization-msgs
-  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-visualization-msgs python3-tf2-msgs
+  ros-std-msgs ros-geometry-msgs
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs
   libtf2-dev libtf2-ros-dev libtf2-eigen-dev libtf2-msgs-dev
   librosbag-dev librosbag-storage-dev python3-rosbag
-  liburdfdom-dev liburdf-dev ros-robot-state-publisher
+  liburdfdom-dev ros-robot-state-publisher
   python3-rostest librostest-dev libgtest-dev
   # cloth_node: nodelet, diagnostics, dynamic_reconfigure; rviz for the demo, xvfb for screenshots
   libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
-  libdiagnostic-updater-dev libdiagnostic-msgs-dev ros-diagnostic-msgs python3-diagnostic-msgs
+  libdiagnostic-updater-dev libdiagnostic-msgs-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   rviz xvfb x11-apps netpbm
   # geometry, config, command line
@@ -33,7 +33,7 @@ packages=(
   libsuitesparse-dev libbenchmark-dev
   # the peers of issue 7 (hood_peers): Bullet's soft bodies and MuJoCo (its CMake config needs
   # qhull and the GL headers)
-  libbullet-dev libmujoco-dev libqhull-dev libgl-dev libopengl-dev
+  libbullet-dev libmujoco-dev libqhull-dev libgl-dev
 )
 
 if [ "${HOOD_SKIP_APT:-0}" = 1 ]; then exit 0; fi
