@@ -8,6 +8,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -165,6 +166,15 @@ inline TriMesh load_bytes(const std::string& bytes, const std::string& hint) {
 inline void expect_bytes_error(const std::string& bytes, const std::string& hint,
                                const std::vector<std::string>& parts) {
   expect_mesh_error([&] { load_bytes(bytes, hint); }, "mem", parts);
+}
+
+/// The mesh file of the fuzz_mesh input `name` of fuzz/corpus/mesh/ (its first byte, the harness's
+/// selector of hint and options, removed); "" when the input is missing (ADD_FAILURE).
+inline std::string fuzz_mesh_input(const std::string& name) {
+  std::ifstream in(std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/" + name, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.empty()) ADD_FAILURE() << "the regression input " << name << " is missing";
+  return bytes.empty() ? bytes : bytes.substr(1);
 }
 
 }  // namespace test

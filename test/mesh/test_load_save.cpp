@@ -397,13 +397,7 @@ TEST(LoadMesh, GlbHeadersAndChunkLengthsAreChecked) {
   const std::string path = dir.write("lying.glb", glb(2, total, json_size + 4));
   expect_mesh_error([&] { load_mesh(path); }, path, {"malformed GLB: chunk 1 at byte"});
 
-  std::ifstream in(
-      std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_glb_chunk_length_1_6gb",
-      std::ios::binary);
-  ASSERT_TRUE(in) << "the regression input is missing";
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  error(bytes.str().substr(1), {"malformed GLB"});  // the first byte is the harness's selector
+  error(test::fuzz_mesh_input("regress_glb_chunk_length_1_6gb"), {"malformed GLB"});
 }
 
 // assimp 5.2's glTF reader computes a line strip's count - 1 segments and a triangle strip's
@@ -438,13 +432,8 @@ TEST(LoadMesh, GltfPrimitivesAreCheckedBeforeAssimpReadsThem) {
   expect_mesh_error(
       [&] { load_mesh_from_memory(no_position.data(), no_position.size(), "", "mem"); }, "mem",
       {"has no POSITION attribute"});
-  std::ifstream in(
-      std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_glb_line_strip_no_vertices",
-      std::ios::binary);
-  ASSERT_TRUE(in) << "the regression input is missing";
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  const std::string glb = bytes.str().substr(1);  // the first byte is the harness's selector
+  const std::string glb = test::fuzz_mesh_input("regress_glb_line_strip_no_vertices");
+  ASSERT_GT(glb.size(), 20u + 0x230);
   expect_mesh_error([&] { load_mesh_from_memory(glb.data(), glb.size(), "", "mem"); }, "mem",
                     {"malformed glTF: not a JSON document"});  // its keys are not UTF-8
   std::string fixed = glb;
@@ -661,12 +650,7 @@ TEST(WeldVertices, MergesWithinToleranceAcrossCellBoundaries) {
 // and its OBJ reader crashing. Only OBJ, PLY, STL, COLLADA and glTF are read; anything else is
 // an error naming the formats there are.
 TEST(LoadMesh, OnlyTheSupportedFormatsAreRead) {
-  std::ifstream in(std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_q3d_allocation_2tb",
-                   std::ios::binary);
-  ASSERT_TRUE(in) << "the regression input is missing";
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  const std::string file = bytes.str().substr(1);  // the first byte is the harness's selector
+  const std::string file = test::fuzz_mesh_input("regress_q3d_allocation_2tb");
   ASSERT_EQ(file.rfind("quick3ds", 0), 0u);
   expect_mesh_error(
       [&] { load_mesh_from_memory(file.data(), file.size(), "", "mem"); }, "mem",

@@ -1,8 +1,6 @@
 // The OBJ reader behind load_mesh() (src/mesh/read_obj.cpp), through the public loaders.
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
@@ -103,11 +101,7 @@ TEST(ReadObj, MalformedStatementsAreErrorsNamingTheLine) {
 // bytes; with no hint its first statement ('f', after a comment) makes it OBJ too, so assimp
 // never sees it.
 TEST(ReadObj, TheInputThatCrashedAssimpIsAnError) {
-  std::ifstream in(std::string(HOOD_SOURCE_DIR) + "/fuzz/corpus/mesh/regress_obj_assimp_segv",
-                   std::ios::binary);
-  ASSERT_TRUE(in) << "the regression input is missing";
-  const std::string input((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string file = input.substr(1);  // the first byte is the harness's selector
+  const std::string file = test::fuzz_mesh_input("regress_obj_assimp_segv");
   expect_error(file, {"not an OBJ text file (a NUL byte at offset 8)"});
   expect_mesh_error([&] { from_bytes(file, ""); }, "mem", {"a NUL byte at offset 8"});
 }
