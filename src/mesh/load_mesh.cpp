@@ -305,6 +305,13 @@ std::string parse_failure(const Assimp::Importer& importer, const std::string& f
   return why;
 }
 
+/// The little-endian 32-bit unsigned integer at `data + at` (GLB's byte order).
+std::uint32_t read_u32le(const char* data, size_t at) {
+  std::uint32_t v = 0;
+  for (int b = 3; b >= 0; --b) v = (v << 8) | static_cast<unsigned char>(data[at + b]);
+  return v;
+}
+
 /// Whether `data` starts with the magic number of a binary glTF (GLB).
 bool is_glb(const char* data, size_t size) {
   return size >= 4 && std::memcmp(data, "glTF", 4) == 0;
@@ -314,11 +321,7 @@ bool is_glb(const char* data, size_t size) {
 /// it: assimp 5.2 allocates whatever a chunk header claims (fuzz_mesh: 1.6 GB for a file of 798
 /// bytes). Throws MeshError naming `name`.
 void check_glb(const char* data, size_t size, const std::string& name) {
-  const auto u32 = [&](size_t at) {  // little-endian, as GLB is
-    std::uint32_t v = 0;
-    for (int b = 3; b >= 0; --b) v = (v << 8) | static_cast<unsigned char>(data[at + b]);
-    return v;
-  };
+  const auto u32 = [&](size_t at) { return read_u32le(data, at); };
   const auto bad = [&](const std::string& why) { fail(name, "malformed GLB: " + why); };
   if (size < 12) bad(fmt::format("{} bytes, shorter than the 12-byte header", size));
   const std::uint32_t version = u32(4), length = u32(8);
@@ -349,9 +352,7 @@ void check_glb(const char* data, size_t size, const std::string& name) {
 
 /// The JSON chunk of a GLB that check_glb() accepted.
 std::string_view glb_json(const char* data) {
-  std::uint32_t n = 0;
-  for (int b = 3; b >= 0; --b) n = (n << 8) | static_cast<unsigned char>(data[12 + b]);
-  return std::string_view(data + 20, n);
+  return std::string_view(data + 20, read_u32le(data, 12));
 }
 
 /// Checks what assimp 5.2's glTF 2.0 reader takes on trust in the JSON of a glTF file (`text`):

@@ -422,9 +422,12 @@ FileTriangles read_body(const Header& header, Body& body) {
 
 bool is_ply_extension(const std::string& extension) { return iequals(extension, "ply"); }
 
+namespace {
+// The bytes ply_magic_offset() skips before the magic number.
 bool is_ply_leading_blank(char c) {
   return c == '\n' || c == '\r' || c == '\f' || c == '\0' || c == ' ' || c == '\t' || c == '\v';
 }
+}  // namespace
 
 size_t ply_magic_offset(const char* data, size_t size) {
   size_t i = 0;

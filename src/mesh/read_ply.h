@@ -23,9 +23,6 @@ size_t ply_magic_offset(const char* data, size_t size);
 /// Whether `extension` (no dot) names PLY, in any case.
 bool is_ply_extension(const std::string& extension);
 
-/// Whether `c` is one of the bytes ply_magic_offset() skips.
-bool is_ply_leading_blank(char c);
-
 /// Reads the `size` bytes of a whole PLY file (ASCII, binary little or big endian) at `data`:
 /// the x, y, z properties of the "vertex" element and the "vertex_indices" (or "vertex_index")
 /// list of the "face" element; other elements and properties are checked and skipped. Polygons
