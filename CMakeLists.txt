@@ -111,6 +111,9 @@ hood_concern_library(train DEPS hood_cloth_core ${TORCH_LIBRARIES})
 # ---- peers: Bullet's and MuJoCo's cloth on the project's scenes, against Newton (issue 7) ----
 hood_concern_library(peers DEPS hood_cloth_ros hood_cloth_core PkgConfig::BULLET mujoco::mujoco)
 
+# ---- stress: the stability stress suite (issue 7): long rollouts under abuse, both solvers ----
+hood_concern_library(stress DEPS hood_cloth_ros hood_cloth_core)
+
 # ---- executables: a few lines each around the libraries ----
 function(hood_executable name source)
   add_executable(${name} ${source})
@@ -124,6 +127,8 @@ foreach(src ${tool_sources})
     hood_executable(${tool} ${src} hood_cloth_train hood_cloth_ros hood_cloth_core)
   elseif(tool STREQUAL "hood_peers")
     hood_executable(${tool} ${src} hood_cloth_peers hood_cloth_ros hood_cloth_core)
+  elseif(tool STREQUAL "hood_stress")
+    hood_executable(${tool} ${src} hood_cloth_stress hood_cloth_ros hood_cloth_core)
   else()
     hood_executable(${tool} ${src} hood_cloth_ros hood_cloth_core)
   endif()
@@ -187,6 +192,8 @@ if(CATKIN_ENABLE_TESTING)
         add_dependencies(test_${concern} hood_sim)  # the tests run the real executables
       elseif(concern STREQUAL "peers")
         target_link_libraries(test_${concern} hood_cloth_peers hood_cloth_core)
+      elseif(concern STREQUAL "stress")
+        target_link_libraries(test_${concern} hood_cloth_stress hood_cloth_core)
       elseif(concern STREQUAL "train")
         target_link_libraries(test_${concern} hood_cloth_train hood_cloth_core)
         add_dependencies(test_${concern} hood_train)  # test_distributed runs it

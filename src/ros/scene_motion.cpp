@@ -42,7 +42,9 @@ SceneMotion::SceneMotion(const SceneModel& model, const std::string& motion,
                       "or frames_motion)",
                       config.path));
     }
-    motion_.start_stamp = model.body_sequence ? 0.0 : frames_motion_.start_stamp;
+    // A mesh sequence has no stamps of its own: it starts with the frames bag (when there is
+    // one), so that a bag recorded at any ROS time drives the frames from the sequence's start.
+    motion_.start_stamp = frames_motion_.num_frames() > 0 ? frames_motion_.start_stamp : 0.0;
     for (double t : times) {
       motion_.times.push_back(t - times.front());
       motion_.positions.emplace_back();

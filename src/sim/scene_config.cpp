@@ -3,12 +3,14 @@
 #include "hood_cloth/body/resource.h"
 
 #include <fmt/format.h>
+#include <fmt/printf.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -112,6 +114,36 @@ struct Resolver {
   }
 };
 
+// body.mesh_pattern: a printf pattern of files (box_%04d.obj), its folder resolved as a path
+// (package://, relative to the scene file...) through the file of its frame 0, else frame 1.
+std::string resolve_pattern(const YAML::Node& node, const Where& body, const Resolver& resolve) {
+  const Where where = body.sub("mesh_pattern");
+  const auto pattern = read<std::string>(node, where);
+  const std::string name = fs::path(pattern).filename().string();
+  // One integer conversion, a width of two digits at most (a wider one makes huge names).
+  static const std::regex kOneInteger(R"(^([^%]|%%)*%0?[0-9]?[0-9]?[diu]([^%]|%%)*$)");
+  if (!std::regex_match(name, kOneInteger)) {
+    where.fail(fmt::format("'{}': the file name needs exactly one integer conversion such as %04d",
+                           pattern));
+  }
+  std::string first_error;
+  for (const int frame : {0, 1}) {
+    std::string file;
+    try {
+      file = fmt::sprintf(pattern, frame);
+    } catch (const fmt::format_error& e) {
+      where.fail(fmt::format("'{}': not a printf pattern of one integer: {}", pattern, e.what()));
+    }
+    try {
+      const std::string found = ResourceResolver(resolve.base_dir, resolve.packages).resolve(file);
+      return (fs::path(found).parent_path() / name).string();
+    } catch (const Error& e) {
+      if (first_error.empty()) first_error = e.what();
+    }
+  }
+  where.fail(fmt::format("'{}': no file for frame 0 or 1: {}", pattern, first_error));
+}
+
 void read_garment_keys(const YAML::Node& node, const Where& where, const Resolver& resolve,
                        GarmentConfig& g) {
   read_opt(node, "name", where, g.name);
@@ -182,8 +214,7 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(b, "world_frame", w, cfg.body.world_frame);
     read_opt(b, "root_frame", w, cfg.body.root_frame);
     if (b["rest_root"]) cfg.body.rest_root = read_pose(b["rest_root"], w.sub("rest_root"));
-    if (b["mesh_pattern"])
-      cfg.body.mesh_pattern = resolve(b["mesh_pattern"], w.sub("mesh_pattern"));
+    if (b["mesh_pattern"]) cfg.body.mesh_pattern = resolve_pattern(b["mesh_pattern"], w, resolve);
     read_opt(b, "mesh_fps", w, cfg.body.mesh_fps);
   } else {
     cfg.body.type = "none";

@@ -77,6 +77,14 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
       {"frames: [{name: a, rest_pose: {xyz: [1, 2]}}]\n" + garment, "list of 3 numbers"},
       {"solver: {type: magic}\n" + garment, "'magic' is not one of newton, network"},
       {"[1, 2\n", "not valid YAML"},
+      {"body: {type: mesh_sequence, mesh_pattern: square.obj}\n" + garment,
+       "body.mesh_pattern: 'square.obj': the file name needs exactly one integer conversion"},
+      {"body: {type: mesh_sequence, mesh_pattern: b_%999999d.obj}\n" + garment,
+       "needs exactly one integer conversion"},
+      {"body: {type: mesh_sequence, mesh_pattern: b_%d_%d.obj}\n" + garment,
+       "needs exactly one integer conversion"},
+      {"body: {type: mesh_sequence, mesh_pattern: b_%03d.obj}\n" + garment,
+       "'b_%03d.obj': no file for frame 0 or 1"},
   };
   for (size_t i = 0; i < cases.size(); ++i) {
     const auto path = dir.write("scene" + std::to_string(i) + ".yaml", cases[i].yaml);
@@ -105,6 +113,17 @@ TEST(SceneConfig, NonScalarKeysAreSceneErrors) {
     EXPECT_NE(std::string(e.what()).find("(top level): a key is not a string"), std::string::npos)
         << e.what();
   }
+}
+
+TEST(SceneConfig, AMeshPatternResolvesThroughItsFirstFrame) {
+  TempDir dir;
+  dir.write("garments/square.obj", kSquareObj);
+  dir.write("bodies/b_0001.obj", kSquareObj);  // frame 1 first: frame 0 is optional
+  const auto scene = dir.write("scenes/s.yaml",
+                               "body: {type: mesh_sequence, mesh_pattern: ../bodies/b_%04d.obj}\n"
+                               "garments:\n  - {name: g, mesh: ../garments/square.obj}\n");
+  const SceneConfig cfg = SceneConfig::load(scene);
+  EXPECT_EQ(cfg.body.mesh_pattern, dir.file("bodies/b_%04d.obj"));
 }
 
 TEST(SceneConfig, ParseReadsTextAsTheFileAtPath) {

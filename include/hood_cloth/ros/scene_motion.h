@@ -20,7 +20,9 @@ class SceneMotion {
   SceneMotion(const SceneModel& model, const std::string& motion = "",
               const std::string& frames_motion = "");
   /// The input frames: times (s from the first input frame), start stamp, name. Without a URDF
-  /// body, the mesh sequence's or the frames bag's times (identity root poses, no joints).
+  /// body, the mesh sequence's or the frames bag's times (identity root poses, no joints); a mesh
+  /// sequence's start stamp is the frames bag's (its frame 0 plays with the bag's first pose),
+  /// 0 without a bag.
   const JointMotion& motion() const { return motion_; }
   /// The motion bag: the `motion` given, else the scene's body.motion (read for URDF bodies only).
   const std::string& motion_path() const { return motion_path_; }

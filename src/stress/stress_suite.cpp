@@ -1,0 +1,589 @@
+#include "hood_cloth/stress/stress_suite.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <tuple>
+
+#include "hood_cloth/physics/potential.h"
+#include "hood_cloth/ros/scene_edit.h"
+#include "hood_cloth/ros/scene_motion.h"
+
+namespace hood_cloth::stress {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using Clock = std::chrono::steady_clock;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Kinetic (velocity (x_curr - x_prev) / dt), stretching, bending and gravity energy of a garment
+// state (J). `potential` is the garment's, prepared once without a body (those three terms do not
+// depend on the step's inputs).
+double mechanical_energy(const IncrementalPotential& potential, const Points& x_prev,
+                         const Points& x_curr, double dt) {
+  const ClothModel& cloth = potential.cloth();
+  double kinetic = 0;
+  for (Eigen::Index v = 0; v < x_curr.rows(); ++v) {
+    kinetic += 0.5 * cloth.mass(v) * (x_curr.row(v) - x_prev.row(v)).squaredNorm() / (dt * dt);
+  }
+  return kinetic + potential.term_value(IncrementalPotential::kStretch, x_curr) +
+         potential.term_value(IncrementalPotential::kBend, x_curr) +
+         potential.term_value(IncrementalPotential::kGravity, x_curr);
+}
+
+// Moves the body and every frame of `f` by `offset` (world); `from_frame` > 0 moves only the
+// frames from that index on (the external ones) and leaves the body.
+void displace(BodyFrame& f, const Vec3& offset, int from_frame) {
+  if (from_frame == 0 && f.body.rows() > 0) f.body.rowwise() += offset.transpose();
+  for (size_t i = static_cast<size_t>(from_frame); i < f.frames.size(); ++i) {
+    f.frames[i].pretranslate(offset);
+  }
+}
+
+// Per garment: what run_stress tallies while stepping.
+struct Tally {
+  StressResult r;
+  std::unique_ptr<IncrementalPotential> energy;
+  std::deque<double> recent_strain;  // the last recover_window steps
+  bool pending = false;              // an event not yet recovered from
+  int event_step = 0;
+  double strain_bound = 0;
+  bool dead = false;  // a non-finite step ended its rollout
+};
+
+const char* bound_name(MaterialBound b) {
+  switch (b) {
+    case MaterialBound::kScene:
+      return "scene";
+    case MaterialBound::kMin:
+      return "min";
+    case MaterialBound::kMax:
+      return "max";
+    case MaterialBound::kHalfMin:
+      return "min/2";
+    case MaterialBound::kDoubleMax:
+      return "max*2";
+  }
+  return "?";
+}
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+double number_of(const nlohmann::json& j, const char* key) {
+  return j.at(key).is_null() ? kNaN : j.at(key).get<double>();
+}
+
+std::string fixed(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
+}
+
+std::string run_key(const std::string& scene, const std::string& motion,
+                    const std::string& condition, const std::string& solver, int frames) {
+  return fmt::format("{}|{}|{}|{}|{}", scene, motion, condition, solver, frames);
+}
+
+}  // namespace
+
+std::vector<StressCondition> standard_conditions() {
+  std::vector<StressCondition> c;
+  const auto add = [&](const std::string& name) -> StressCondition& {
+    c.emplace_back();
+    c.back().name = name;
+    return c.back();
+  };
+  add("speed_1x");
+  add("speed_2x").speed = 2.0;
+  add("speed_4x").speed = 4.0;
+  add("dt_1/60").dt = 1.0 / 60.0;
+  add("dt_1/15").dt = 1.0 / 15.0;
+  add("material_min").material = MaterialBound::kMin;
+  add("material_max").material = MaterialBound::kMax;
+  add("material_min/2").material = MaterialBound::kHalfMin;
+  add("material_max*2").material = MaterialBound::kDoubleMax;
+  add("teleport_0.5m").teleport = 0.5;
+  add("jerk_0.25m").jerk = 0.25;
+  return c;
+}
+
+Material bounded_material(const Material& material, const MaterialRange& range,
+                          MaterialBound bound) {
+  Material m = material;
+  switch (bound) {
+    case MaterialBound::kScene:
+      break;
+    case MaterialBound::kMin:
+    case MaterialBound::kHalfMin: {
+      const double f = bound == MaterialBound::kMin ? 1.0 : 0.5;
+      m = Material{f * range.area_density_min, f * range.mu_min, f * range.lambda_min,
+                   f * range.bending_min};
+      break;
+    }
+    case MaterialBound::kMax:
+    case MaterialBound::kDoubleMax: {
+      const double f = bound == MaterialBound::kMax ? 1.0 : 2.0;
+      m = Material{f * range.area_density_max, f * range.mu_max, f * range.lambda_max,
+                   f * range.bending_max};
+      break;
+    }
+  }
+  return m;
+}
+
+bool applies(const StressCondition& condition, const SceneModel& model) {
+  if (condition.teleport != 0 && model.body_faces.rows() == 0) return false;
+  if (condition.jerk != 0 && static_cast<int>(model.frame_names.size()) <= model.num_body_links) {
+    return false;
+  }
+  return true;
+}
+
+std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion,
+                                     const StressCondition& condition, int motion_frames_min,
+                                     const StressOptions& options) {
+  if (!applies(condition, base)) {
+    throw Error(fmt::format("run_stress: {}: condition {} needs {}", base.config.path,
+                            condition.name,
+                            condition.teleport != 0 ? "a body" : "external frames"));
+  }
+  if (motion_frames_min < 1 || options.settle_frames < 1 || options.event_every < 1 ||
+      options.jerk_hold < 1 || options.recover_window < 0 || !(condition.speed > 0) ||
+      !(condition.dt >= 0)) {
+    throw Error(fmt::format(
+        "run_stress: bad options (frames {}, settle_frames {}, event_every {}, jerk_hold {}, "
+        "recover_window {}, speed {}, dt {}): counts must be >= 1, speed > 0, dt >= 0",
+        motion_frames_min, options.settle_frames, options.event_every, options.jerk_hold,
+        options.recover_window, condition.speed, condition.dt));
+  }
+  const double duration = motion.motion().times.empty() ? 0.0 : motion.motion().times.back();
+  if (!(duration > 0)) {
+    throw Error(fmt::format("run_stress: {}: the motion {} is a single frame", base.config.path,
+                            motion.motion().name));
+  }
+
+  // The scene as abused: every step solved (no rest switch, no guard), its own energy tally.
+  SceneModel model = base;
+  model.config.rest.enabled = false;
+  model.config.fallback.enabled = false;
+  model.config.network.report_energy = false;
+  if (condition.dt > 0) model.config.dt = condition.dt;
+  for (size_t g = 0; g < model.garments.size(); ++g) {
+    set_garment_material(
+        model, static_cast<int>(g),
+        bounded_material(model.garments[g].cloth.material, options.range, condition.material));
+  }
+  const double dt = model.config.dt;
+  const double motion_step = condition.speed * dt;  // s of motion per step
+  const double loops = std::max(1.0, std::ceil(motion_frames_min * motion_step / duration - 1e-9));
+  const int motion_frames = static_cast<int>(std::ceil(loops * duration / motion_step - 1e-9));
+  const int settle = options.settle_frames;
+  const int total = 2 * settle + motion_frames;
+  const std::string solver = model.config.solver;
+
+  std::vector<Tally> tally(model.garments.size());
+  for (size_t g = 0; g < tally.size(); ++g) {
+    StressResult& r = tally[g].r;
+    r.scene = model.config.name;
+    r.motion = motion.motion().name;
+    r.garment = model.garments[g].name;
+    r.condition = condition.name;
+    r.solver = solver;
+    r.vertices = model.garments[g].cloth.num_vertices();
+    r.requested_frames = motion_frames_min;
+    r.dt = dt;
+    r.speed = condition.speed;
+    r.motion_frames = motion_frames;
+    r.steps = total;
+    r.energy_start = r.energy_end = kNaN;
+    tally[g].energy =
+        std::make_unique<IncrementalPotential>(model.garments[g].cloth, model.config.physics);
+    StepInputs at_rest;
+    at_rest.x_prev = at_rest.x_curr = &model.garments[g].cloth.rest;
+    at_rest.dt = dt;
+    tally[g].energy->prepare(at_rest);
+  }
+
+  Simulator sim(model);
+  SceneState state;
+  sim.reset(state);
+  BodyFrame frame;
+  const Vec3 x_axis = Vec3::UnitX();
+  bool teleported = false;
+  int jerk_left = 0;
+  int events = 0;
+  std::vector<double> ms;
+  ms.reserve(static_cast<size_t>(total));
+  const auto run_start = Clock::now();
+  const auto say = [&](const std::string& s) {
+    if (options.log != nullptr) *options.log << "[hood_stress] " << s << std::endl;
+  };
+  say(fmt::format("{} {} {}: {} steps ({} motion frames at {}x, dt {:.4g} s, material {})",
+                  model.config.name, condition.name, solver, total, motion_frames, condition.speed,
+                  dt, bound_name(condition.material)));
+
+  for (int k = 1; k <= total; ++k) {
+    const int j = k - settle;  // motion frame, <= 0 and > motion_frames: settling
+    bool event = false;
+    if (j <= 0) {
+      motion.body_at(0.0, frame);
+    } else if (j >= motion_frames) {
+      motion.body_at(duration, frame);  // the motion's end, where the loops stop
+    } else {
+      motion.body_at(std::fmod(j * motion_step, duration), frame);
+      event = j % options.event_every == 0 && (condition.teleport != 0 || condition.jerk != 0);
+    }
+    if (event) {
+      ++events;
+      if (condition.teleport != 0) teleported = !teleported;
+      if (condition.jerk != 0) jerk_left = options.jerk_hold;
+    }
+    if (teleported) displace(frame, condition.teleport * x_axis, 0);
+    if (jerk_left > 0) {
+      displace(frame, condition.jerk * x_axis, model.num_body_links);
+      --jerk_left;
+    }
+    frame.time = k * dt;
+    const auto t0 = Clock::now();
+    sim.step(state, frame);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+
+    bool all_dead = true;
+    for (size_t g = 0; g < tally.size(); ++g) {
+      Tally& t = tally[g];
+      if (t.dead) continue;
+      StressResult& r = t.r;
+      const GarmentStepReport& rep = state.last_reports[g];
+      if (!rep.finite || !state.x_curr[g].allFinite()) {
+        // Nothing after a non-finite state is meaningful: the remaining steps count as NaN.
+        t.dead = true;
+        r.first_nan_frame = k;
+        r.nan_frames = total - k + 1;
+        r.guard_frames += total - k + 1;
+        r.energy_end = r.energy_drift = r.drift_mm = kNaN;
+        if (t.pending) ++r.unrecovered_events;
+        t.pending = false;
+        continue;
+      }
+      all_dead = false;
+      const FallbackConfig& guard = base.config.fallback;
+      if (rep.max_edge_strain > guard.max_edge_strain ||
+          rep.max_penetration > guard.max_penetration) {
+        ++r.guard_frames;
+      }
+      r.max_edge_strain = std::max(r.max_edge_strain, rep.max_edge_strain);
+      r.max_edge_stretch = std::max(r.max_edge_stretch, rep.max_edge_stretch);
+      r.max_penetration = std::max(r.max_penetration, rep.max_penetration);
+      if (event) {
+        if (t.pending) ++r.unrecovered_events;
+        t.pending = true;
+        t.event_step = k;
+        t.strain_bound = options.recover_strain;
+        for (const double s : t.recent_strain) t.strain_bound = std::max(t.strain_bound, s);
+        ++r.events;
+      }
+      if (t.pending && rep.max_penetration <= options.recover_penetration &&
+          rep.max_edge_strain <= t.strain_bound) {
+        r.max_recover_frames = std::max(r.max_recover_frames, k - t.event_step);
+        t.pending = false;
+      }
+      t.recent_strain.push_back(rep.max_edge_strain);
+      if (static_cast<int>(t.recent_strain.size()) > options.recover_window) {
+        t.recent_strain.pop_front();
+      }
+      if (k == settle || k == total) {
+        const double e = mechanical_energy(*t.energy, state.x_prev[g], state.x_curr[g], dt);
+        (k == settle ? r.energy_start : r.energy_end) = e;
+      }
+    }
+    if (all_dead) break;
+    if (k % 1000 == 0) {
+      const double s = std::chrono::duration<double>(Clock::now() - run_start).count();
+      say(fmt::format("{} {} {}: step {}/{}, {:.1f} steps/s", model.config.name, condition.name,
+                      solver, k, total, k / s));
+    }
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
+  std::vector<StressResult> out;
+  for (size_t g = 0; g < tally.size(); ++g) {
+    StressResult r = tally[g].r;
+    if (tally[g].pending) ++r.unrecovered_events;
+    if (!tally[g].dead) {
+      r.energy_drift = r.energy_end - r.energy_start;
+      const double weight = model.garments[g].cloth.mass.sum() * model.config.physics.gravity;
+      r.drift_mm = weight > 0 ? 1e3 * r.energy_drift / weight : kNaN;
+    }
+    r.events = std::max(r.events, events);  // a garment that died early still saw them
+    r.median_ms = median(ms);
+    r.seconds = seconds;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::string result_line(const StressResult& r) {
+  nlohmann::json j;
+  j["scene"] = r.scene;
+  j["motion"] = r.motion;
+  j["garment"] = r.garment;
+  j["condition"] = r.condition;
+  j["solver"] = r.solver;
+  j["vertices"] = r.vertices;
+  j["requested_frames"] = r.requested_frames;
+  j["dt"] = r.dt;
+  j["speed"] = r.speed;
+  j["motion_frames"] = r.motion_frames;
+  j["steps"] = r.steps;
+  j["nan_frames"] = r.nan_frames;
+  j["first_nan_frame"] = r.first_nan_frame;
+  j["guard_frames"] = r.guard_frames;
+  j["max_edge_strain"] = number(r.max_edge_strain);
+  j["max_edge_stretch"] = number(r.max_edge_stretch);
+  j["max_penetration_m"] = number(r.max_penetration);
+  j["energy_start_j"] = number(r.energy_start);
+  j["energy_end_j"] = number(r.energy_end);
+  j["energy_drift_j"] = number(r.energy_drift);
+  j["energy_drift_mm"] = number(r.drift_mm);
+  j["events"] = r.events;
+  j["max_recover_frames"] = r.max_recover_frames;
+  j["unrecovered_events"] = r.unrecovered_events;
+  j["median_ms"] = number(r.median_ms);
+  j["seconds"] = number(r.seconds);
+  return j.dump();
+}
+
+StressResult parse_result_line(const std::string& line) {
+  StressResult r;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    r.scene = j.at("scene").get<std::string>();
+    r.motion = j.at("motion").get<std::string>();
+    r.garment = j.at("garment").get<std::string>();
+    r.condition = j.at("condition").get<std::string>();
+    r.solver = j.at("solver").get<std::string>();
+    r.vertices = j.at("vertices").get<int>();
+    r.requested_frames = j.at("requested_frames").get<int>();
+    r.dt = j.at("dt").get<double>();
+    r.speed = j.at("speed").get<double>();
+    r.motion_frames = j.at("motion_frames").get<int>();
+    r.steps = j.at("steps").get<int>();
+    r.nan_frames = j.at("nan_frames").get<int>();
+    r.first_nan_frame = j.at("first_nan_frame").get<int>();
+    r.guard_frames = j.at("guard_frames").get<int>();
+    r.max_edge_strain = number_of(j, "max_edge_strain");
+    r.max_edge_stretch = number_of(j, "max_edge_stretch");
+    r.max_penetration = number_of(j, "max_penetration_m");
+    r.energy_start = number_of(j, "energy_start_j");
+    r.energy_end = number_of(j, "energy_end_j");
+    r.energy_drift = number_of(j, "energy_drift_j");
+    r.drift_mm = number_of(j, "energy_drift_mm");
+    r.events = j.at("events").get<int>();
+    r.max_recover_frames = j.at("max_recover_frames").get<int>();
+    r.unrecovered_events = j.at("unrecovered_events").get<int>();
+    r.median_ms = number_of(j, "median_ms");
+    r.seconds = number_of(j, "seconds");
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("stress result line: {}", e.what()));
+  }
+  return r;
+}
+
+std::string stress_json(const std::vector<StressResult>& results, const std::string& command,
+                        const std::string& machine) {
+  nlohmann::json j;
+  j["run"] = {{"command", command}, {"machine", machine}};
+  j["results"] = nlohmann::json::array();
+  for (const StressResult& r : results)
+    j["results"].push_back(nlohmann::json::parse(result_line(r)));
+  return j.dump(2) + "\n";
+}
+
+std::string stress_csv(const std::vector<StressResult>& results) {
+  std::string s =
+      "scene,motion,garment,vertices,condition,solver,dt,speed,motion_frames,steps,nan_frames,"
+      "first_nan_frame,guard_frames,max_edge_strain,max_edge_stretch,max_penetration_mm,"
+      "energy_start_j,energy_end_j,energy_drift_j,energy_drift_mm,events,max_recover_frames,"
+      "unrecovered_events,median_ms,seconds\n";
+  const auto g = [](double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; };
+  for (const StressResult& r : results) {
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                     r.scene, r.motion, r.garment, r.vertices, r.condition, r.solver, g(r.dt),
+                     g(r.speed), r.motion_frames, r.steps, r.nan_frames, r.first_nan_frame,
+                     r.guard_frames, g(r.max_edge_strain), g(r.max_edge_stretch),
+                     g(1e3 * r.max_penetration), g(r.energy_start), g(r.energy_end),
+                     g(r.energy_drift), g(r.drift_mm), r.events, r.max_recover_frames,
+                     r.unrecovered_events, g(r.median_ms), g(r.seconds));
+  }
+  return s;
+}
+
+std::string stress_table(const std::vector<StressResult>& results) {
+  // Garment by garment, the conditions in the suite's order, the solvers side by side.
+  std::map<std::string, int> order;
+  for (const StressCondition& c : standard_conditions()) {
+    order.emplace(c.name, static_cast<int>(order.size()));
+  }
+  std::vector<const StressResult*> rows;
+  for (const StressResult& r : results) rows.push_back(&r);
+  std::stable_sort(rows.begin(), rows.end(), [&](const StressResult* a, const StressResult* b) {
+    const auto rank = [&](const StressResult* r) {
+      const auto it = order.find(r->condition);
+      return it == order.end() ? static_cast<int>(order.size()) : it->second;
+    };
+    return std::make_tuple(a->garment, a->motion, rank(a), a->solver) <
+           std::make_tuple(b->garment, b->motion, rank(b), b->solver);
+  });
+  std::string s;
+  std::string last;
+  for (const StressResult* r : rows) {
+    const std::string head =
+        fmt::format("{} ({} vertices) on {}", r->garment, r->vertices, r->motion);
+    if (head != last) {
+      s += fmt::format(
+          "\n{}\n  {:<15} {:<8} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>9} {:>7} {:>5}\n", head,
+          "condition", "solver", "frames", "ms", "NaN", "guard", "strain", "pen mm", "drift mm",
+          "recover", "unrec");
+      last = head;
+    }
+    s += fmt::format("  {:<15} {:<8} {:>7} {:>7} {:>6} {:>6} {:>6}% {:>7} {:>9} {:>7} {:>5}\n",
+                     r->condition, r->solver, r->motion_frames, fixed(r->median_ms, 1),
+                     r->nan_frames, r->guard_frames, fixed(100 * r->max_edge_strain, 1),
+                     fixed(1e3 * r->max_penetration, 1), fixed(r->drift_mm, 1),
+                     r->events == 0 ? std::string("-") : std::to_string(r->max_recover_frames),
+                     r->events == 0 ? std::string("-") : std::to_string(r->unrecovered_events));
+  }
+  s +=
+      "\nframes: motion frames (whole loops), between two settles at rest; ms: median step;\n"
+      "NaN: steps with a non-finite vertex (a rollout stops at its first); guard: steps the\n"
+      "node's fallback guard would have replaced; strain: max |l/l_rest - 1|; pen: deepest vertex\n"
+      "in the body; drift: mechanical energy after the last settle minus after the first, as mm "
+      "of\n"
+      "the garment's centre-of-mass height; recover: most frames from an event to recovery;\n"
+      "unrec: events not recovered from before the next.\n";
+  return s;
+}
+
+int run_stress_command(const StressCommandOptions& options) {
+  if (options.frames < 1 || options.newton_frames < 1 || options.threads < 0) {
+    throw Error("hood_stress: --frames and --newton-frames must be >= 1, --threads >= 0");
+  }
+  std::vector<StressCondition> conditions;
+  for (const StressCondition& c : standard_conditions()) {
+    if (options.conditions.empty() ||
+        std::find(options.conditions.begin(), options.conditions.end(), c.name) !=
+            options.conditions.end()) {
+      conditions.push_back(c);
+    }
+  }
+  for (const std::string& name : options.conditions) {
+    if (std::none_of(conditions.begin(), conditions.end(),
+                     [&](const StressCondition& c) { return c.name == name; })) {
+      std::string known;
+      for (const StressCondition& c : standard_conditions()) known += " " + c.name;
+      throw Error(fmt::format("hood_stress: unknown condition '{}' (known:{})", name, known));
+    }
+  }
+  for (const std::string& s : options.solvers) {
+    if (s != "network" && s != "newton") {
+      throw Error(fmt::format("hood_stress: unknown solver '{}' (network, newton)", s));
+    }
+  }
+
+  // Runs already done (a restart resumes).
+  std::vector<StressResult> results;
+  std::set<std::string> done;
+  const std::string lines_path = options.output.empty() ? "" : options.output + ".jsonl";
+  if (!lines_path.empty() && std::filesystem::exists(lines_path)) {
+    std::ifstream in(lines_path);
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.empty()) continue;
+      try {
+        results.push_back(parse_result_line(line));
+      } catch (const Error& e) {
+        throw Error(fmt::format("{}:{}: {}", lines_path, number, e.what()));
+      }
+      const StressResult& r = results.back();
+      done.insert(run_key(r.scene, r.motion, r.condition, r.solver, r.requested_frames));
+    }
+  }
+  if (!options.output.empty()) {
+    const std::filesystem::path prefix(options.output);
+    if (prefix.has_parent_path()) std::filesystem::create_directories(prefix.parent_path());
+  }
+
+  if (options.report_only && lines_path.empty()) {
+    throw Error("hood_stress: --report-only needs --output");
+  }
+  for (const std::string& spec : options.report_only ? std::vector<std::string>{} : options.cases) {
+    const size_t colon = spec.find(".yaml:");
+    const std::string scene_path = colon == std::string::npos ? spec : spec.substr(0, colon + 5);
+    const std::string motion_bag = colon == std::string::npos ? "" : spec.substr(colon + 6);
+    SceneConfig config = SceneConfig::load(scene_path);
+    config.solver = "newton";
+    const SceneModel newton = SceneModel::build(config);
+    std::unique_ptr<SceneModel> network;
+    SceneMotion motion(newton, motion_bag);
+    for (const StressCondition& c : conditions) {
+      if (!applies(c, newton)) continue;
+      for (const std::string& solver : options.solvers) {
+        const int frames = solver == "newton" ? options.newton_frames : options.frames;
+        if (done.count(run_key(config.name, motion.motion().name, c.name, solver, frames))) {
+          continue;
+        }
+        if (solver == "network" && !network) {
+          SceneConfig net = config;
+          net.network.threads = options.threads;
+          override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
+                          "hood_stress --weights");
+          network = std::make_unique<SceneModel>(SceneModel::build(net));
+        }
+        StressOptions suite = options.suite;
+        suite.log = &std::cerr;
+        const std::vector<StressResult> run =
+            run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
+        for (const StressResult& r : run) {
+          if (!lines_path.empty()) {
+            std::ofstream out(lines_path, std::ios::app);
+            out << result_line(r) << "\n";
+            if (!out) throw Error("hood_stress: cannot write " + lines_path);
+          }
+          results.push_back(r);
+        }
+      }
+    }
+  }
+
+  const std::string table = stress_table(results);
+  std::cout << table;
+  if (!options.output.empty()) {
+    const auto write = [&](const std::string& ext, const std::string& text) {
+      const std::string path = options.output + ext;
+      std::ofstream out(path);
+      out << text;
+      if (!out) throw Error("hood_stress: cannot write " + path);
+    };
+    write(".json", stress_json(results, options.command, options.machine));
+    write(".csv", stress_csv(results));
+    write(".txt", fmt::format("$ {}\n# {}\n", options.command, options.machine) + table);
+  }
+  return 0;
+}
+
+}  // namespace hood_cloth::stress

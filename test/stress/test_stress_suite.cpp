@@ -1,0 +1,306 @@
+// The short version of the stress suite (issue 7; seconds, in the test command): the suite's own
+// code (run_stress, the hood_stress command) on a small cloth held by a moving hand beside a box
+// body given as a mesh sequence, every condition of the full suite at a few frames.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "../common/grid_mesh.h"
+#include "../common/random_model.h"
+#include "../common/temp_dir.h"
+#include "hood_cloth/body/body_model.h"
+#include "hood_cloth/mesh/mesh.h"
+#include "hood_cloth/ros/bag_io.h"
+#include "hood_cloth/ros/scene_motion.h"
+#include "hood_cloth/stress/stress_suite.h"
+
+namespace hood_cloth::stress {
+namespace {
+
+int count_lines(const std::string& path) {
+  std::ifstream in(path);
+  int n = 0;
+  for (std::string line; std::getline(in, line);) n += line.empty() ? 0 : 1;
+  return n;
+}
+
+// A 9 x 9 cloth (2 cm spacing) pinned at its top corners to `hand`, hanging in the x-z plane at
+// y = 0; a static 20 cm box body (a two-file mesh sequence at 1 frame/s, so the motion lasts 1 s)
+// whose face is 1 cm behind the cloth; the hand swings 5 cm along x and back in that second.
+struct SuiteScene {
+  testing::TempDir dir;
+  std::string scene;
+  explicit SuiteScene(const std::string& solver = "newton") {
+    TriMesh cloth = testing::grid_mesh(9, 9, 0.02);
+    for (int v = 0; v < cloth.num_vertices(); ++v) {
+      const double y = cloth.vertices(v, 1);
+      cloth.vertices(v, 1) = 0.0;
+      cloth.vertices(v, 2) = -y;
+    }
+    cloth.faces.col(1).swap(cloth.faces.col(2));  // normals towards -y, away from the box
+    save_mesh(cloth, dir.file("cloth.obj"));
+    TriMesh box = make_box(Vec3(0.2, 0.2, 0.2));
+    box.vertices.col(0).array() += 0.08;
+    box.vertices.col(1).array() += 0.11;
+    box.vertices.col(2).array() -= 0.13;
+    save_mesh(box, dir.file("box_0.obj"));
+    save_mesh(box, dir.file("box_1.obj"));
+    FrameMotion hand;
+    hand.name = "hand_swing";
+    hand.start_stamp = 100.0;
+    hand.frame_names = {"hand"};
+    hand.poses.resize(1);
+    for (int i = 0; i <= 30; ++i) {
+      const double t = i / 30.0;
+      hand.times.push_back(t);
+      Isometry pose = Isometry::Identity();
+      pose.translation().x() = 0.05 * std::sin(M_PI * t);
+      hand.poses[0].push_back(pose);
+    }
+    write_frame_motion_bag(dir.file("hand.bag"), hand, "world");
+    save_model(testing::random_model(testing::small_network_config()), dir.file("m.safetensors"));
+    scene = dir.write("scene.yaml",
+                      "name: hand_cloth\n"
+                      "body: {type: mesh_sequence, mesh_pattern: box_%d.obj, mesh_fps: 1}\n"
+                      "frames:\n  - {name: hand}\n"
+                      "frames_motion: hand.bag\n"
+                      "garments:\n"
+                      "  - name: cloth\n    mesh: cloth.obj\n"
+                      "    pins: [{name: top, frame: hand, vertices: [0, 8]}]\n"
+                      "solver: {type: " +
+                          solver + ", weights: m.safetensors}\n");
+  }
+};
+
+StressOptions short_options() {
+  StressOptions o;
+  o.settle_frames = 10;
+  o.event_every = 10;
+  return o;
+}
+
+TEST(StressSuite, MaterialBoundsAreTheTrainingRangesAndBeyond) {
+  const MaterialRange r;
+  const Material scene{0.3, 20000, 50000, 1e-5};
+  const Material same = bounded_material(scene, r, MaterialBound::kScene);
+  EXPECT_EQ(same.mu, scene.mu);
+  const Material half = bounded_material(scene, r, MaterialBound::kHalfMin);
+  EXPECT_DOUBLE_EQ(half.area_density, 0.5 * r.area_density_min);
+  EXPECT_DOUBLE_EQ(half.mu, 0.5 * r.mu_min);
+  EXPECT_DOUBLE_EQ(half.lambda, 0.5 * r.lambda_min);
+  EXPECT_DOUBLE_EQ(half.bending, 0.5 * r.bending_min);
+  const Material twice = bounded_material(scene, r, MaterialBound::kDoubleMax);
+  EXPECT_DOUBLE_EQ(twice.area_density, 2 * r.area_density_max);
+  EXPECT_DOUBLE_EQ(twice.bending, 2 * r.bending_max);
+  EXPECT_DOUBLE_EQ(bounded_material(scene, r, MaterialBound::kMax).lambda, r.lambda_max);
+  EXPECT_DOUBLE_EQ(bounded_material(scene, r, MaterialBound::kMin).mu, r.mu_min);
+}
+
+TEST(StressSuite, TheMeshSequenceStartsWithItsFramesBag) {
+  // The bag is stamped from 100 s; the sequence has no stamps: its time 0 is the bag's first pose.
+  const SuiteScene s;
+  const SceneModel model = SceneModel::build(SceneConfig::load(s.scene));
+  SceneMotion motion(model);
+  EXPECT_DOUBLE_EQ(motion.motion().times.back(), 1.0);
+  BodyFrame f;
+  motion.body_at(0.5, f);
+  const int hand = model.frame_index("hand");
+  ASSERT_GE(hand, 0);
+  EXPECT_NEAR(f.frames[static_cast<size_t>(hand)].translation().x(), 0.05, 1e-9);
+  EXPECT_EQ(f.body.rows(), model.body_rest.rows());
+}
+
+TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
+  const SuiteScene s;
+  const SceneModel model = SceneModel::build(SceneConfig::load(s.scene));
+  SceneMotion motion(model);
+  const StressOptions o = short_options();
+  int ran = 0;
+  for (const StressCondition& c : standard_conditions()) {
+    ASSERT_TRUE(applies(c, model)) << c.name;  // a body and an external frame: all of them
+    const std::vector<StressResult> results = run_stress(model, motion, c, 60, o);
+    ASSERT_EQ(results.size(), 1u);
+    const StressResult& r = results[0];
+    ++ran;
+    EXPECT_EQ(r.condition, c.name);
+    EXPECT_EQ(r.solver, "newton");
+    // Whole loops of the 1 s motion: 60 frames at dt 1/30 and 1x, other counts elsewhere.
+    const double step = c.speed * (c.dt > 0 ? c.dt : 1.0 / 30.0);
+    EXPECT_EQ(r.motion_frames,
+              static_cast<int>(std::ceil(std::ceil(60 * step - 1e-9) / step - 1e-9)))
+        << c.name;
+    EXPECT_EQ(r.steps, r.motion_frames + 2 * o.settle_frames) << c.name;
+    EXPECT_EQ(r.nan_frames, 0) << c.name;
+    EXPECT_EQ(r.first_nan_frame, -1) << c.name;
+    // Settled again, the cloth holds at most the energy of 1 mm of its weight's rise more than
+    // before (implicit Euler loses energy; the pins' work on it must have been dissipated).
+    ASSERT_TRUE(std::isfinite(r.energy_drift)) << c.name;
+    EXPECT_LT(r.drift_mm, 1.0) << c.name;
+    if (c.teleport != 0 || c.jerk != 0) {
+      // A 0.5 m teleport or a 0.25 m jerk in one step (7.5 to 15 m/s) yanks the cloth by its
+      // pins and may whip it into the box (the contacts are found at the step's start): the
+      // bar is that it comes back within a few frames, every time.
+      EXPECT_EQ(r.events, (r.motion_frames - 1) / o.event_every) << c.name;
+      EXPECT_EQ(r.unrecovered_events, 0) << c.name;
+      EXPECT_GE(r.max_recover_frames, 0) << c.name;
+      EXPECT_LE(r.max_recover_frames, 5) << c.name;
+      EXPECT_LE(r.guard_frames, r.events) << c.name;
+      EXPECT_LT(r.max_edge_strain, 1.0) << c.name;
+    } else {
+      EXPECT_EQ(r.events, 0) << c.name;
+      EXPECT_EQ(r.max_recover_frames, -1) << c.name;
+      EXPECT_EQ(r.guard_frames, 0) << c.name;
+      EXPECT_LT(r.max_edge_strain, 0.2) << c.name;
+      EXPECT_LT(r.max_penetration, 2e-3) << c.name;
+    }
+    std::printf("%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  recover %d\n",
+                c.name.c_str(), r.motion_frames, 100 * r.max_edge_strain, 1e3 * r.max_penetration,
+                r.drift_mm, r.max_recover_frames);
+  }
+  EXPECT_EQ(ran, 11);
+}
+
+TEST(StressSuite, ABrokenNetworkIsCountedNotHidden) {
+  // A random network: whatever it does, the tally must add up, and the guard's count must cover
+  // every frame the node would not have published.
+  const SuiteScene s("network");
+  const SceneModel model = SceneModel::build(SceneConfig::load(s.scene));
+  SceneMotion motion(model);
+  for (const StressCondition& c : standard_conditions()) {
+    if (c.name != "speed_4x" && c.name != "teleport_0.5m") continue;
+    const StressResult r = run_stress(model, motion, c, 30, short_options()).at(0);
+    EXPECT_EQ(r.solver, "network");
+    EXPECT_GE(r.guard_frames, r.nan_frames) << c.name;
+    if (r.nan_frames > 0) {
+      EXPECT_EQ(r.first_nan_frame, r.steps - r.nan_frames + 1) << c.name;
+      EXPECT_TRUE(std::isnan(r.energy_drift)) << c.name;
+    } else {
+      EXPECT_EQ(r.first_nan_frame, -1) << c.name;
+      EXPECT_TRUE(std::isfinite(r.energy_drift)) << c.name;
+    }
+    EXPECT_GT(r.seconds, 0) << c.name;
+    EXPECT_GT(r.median_ms, 0) << c.name;
+  }
+}
+
+TEST(StressSuite, ConditionsThatDoNotApplyAreRefused) {
+  const SuiteScene s;
+  SceneConfig config = SceneConfig::load(s.scene);
+  const SceneModel with_body = SceneModel::build(config);
+  config.body.type = "none";
+  const SceneModel no_body = SceneModel::build(config);
+  StressCondition teleport;
+  teleport.name = "teleport";
+  teleport.teleport = 0.5;
+  EXPECT_TRUE(applies(teleport, with_body));
+  EXPECT_FALSE(applies(teleport, no_body));
+  SceneMotion motion(no_body);
+  try {
+    run_stress(no_body, motion, teleport, 30, short_options());
+    FAIL() << "a teleport without a body ran";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs a body"), std::string::npos) << e.what();
+  }
+  StressCondition c;
+  c.name = "fast";
+  c.speed = 0;
+  SceneMotion body_motion(with_body);
+  EXPECT_THROW(run_stress(with_body, body_motion, c, 30, short_options()), Error);
+}
+
+TEST(StressSuite, ResultLinesRoundTripWithNaN) {
+  StressResult r;
+  r.scene = "s";
+  r.motion = "m";
+  r.garment = "g";
+  r.condition = "speed_2x";
+  r.solver = "network";
+  r.vertices = 81;
+  r.requested_frames = 10000;
+  r.dt = 1.0 / 30;
+  r.speed = 2;
+  r.motion_frames = 10080;
+  r.steps = 10200;
+  r.nan_frames = 17;
+  r.first_nan_frame = 10184;
+  r.guard_frames = 40;
+  r.max_edge_strain = 0.25;
+  r.max_penetration = 1e-3;
+  r.energy_start = -1.5;
+  r.energy_end = r.energy_drift = r.drift_mm = std::nan("");
+  r.events = 3;
+  r.max_recover_frames = 4;
+  r.unrecovered_events = 1;
+  r.median_ms = 12.5;
+  const StressResult back = parse_result_line(result_line(r));
+  EXPECT_EQ(result_line(back), result_line(r));
+  EXPECT_TRUE(std::isnan(back.energy_drift));
+  EXPECT_EQ(back.first_nan_frame, 10184);
+  EXPECT_THROW(parse_result_line("{\"scene\": 1}"), Error);
+  EXPECT_THROW(parse_result_line("not json"), Error);
+}
+
+TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
+  const SuiteScene s;
+  StressCommandOptions o;
+  o.cases = {s.scene};
+  o.conditions = {"speed_1x", "jerk_0.25m"};
+  o.solvers = {"newton"};
+  o.newton_frames = 30;
+  o.output = s.dir.file("out/stress");
+  o.suite = short_options();
+  ASSERT_EQ(run_stress_command(o), 0);
+  EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
+  EXPECT_EQ(count_lines(o.output + ".csv"), 3);
+  const auto stamp = std::filesystem::last_write_time(o.output + ".jsonl");
+  // Again: both runs are in the results file, nothing runs, the reports are rewritten.
+  std::filesystem::remove(o.output + ".csv");
+  ASSERT_EQ(run_stress_command(o), 0);
+  EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
+  EXPECT_EQ(std::filesystem::last_write_time(o.output + ".jsonl"), stamp);
+  EXPECT_EQ(count_lines(o.output + ".csv"), 3);
+  // Report only, from a results file with a line added by another process.
+  std::ifstream first(o.output + ".jsonl");
+  std::string line;
+  std::getline(first, line);
+  StressResult other = parse_result_line(line);
+  other.condition = "speed_2x";
+  std::ofstream(o.output + ".jsonl", std::ios::app) << result_line(other) << "\n";
+  o.report_only = true;
+  o.cases = {"no_such_scene.yaml"};  // not read
+  ASSERT_EQ(run_stress_command(o), 0);
+  EXPECT_EQ(count_lines(o.output + ".csv"), 4);
+  std::ifstream txt(o.output + ".txt");
+  const std::string table((std::istreambuf_iterator<char>(txt)), std::istreambuf_iterator<char>());
+  EXPECT_NE(table.find("jerk_0.25m"), std::string::npos) << table;
+  // A damaged results file names itself and the line.
+  std::ofstream(o.output + ".jsonl", std::ios::app) << "{broken\n";
+  try {
+    run_stress_command(o);
+    FAIL() << "a damaged results file was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stress.jsonl:4"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StressSuite, TheCommandNamesUnknownConditionsAndSolvers) {
+  StressCommandOptions o;
+  o.conditions = {"speed_3x"};
+  try {
+    run_stress_command(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown condition 'speed_3x'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("speed_4x"), std::string::npos) << e.what();
+  }
+  o.conditions.clear();
+  o.solvers = {"bullet"};
+  EXPECT_THROW(run_stress_command(o), Error);
+}
+
+}  // namespace
+}  // namespace hood_cloth::stress
