@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "hood_cloth/core/report.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/viz/plot.h"
@@ -23,13 +24,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Clock = std::chrono::steady_clock;
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using report::fixed;
+using report::median;
+using report::number;
 
 // RMS over the free vertices of |a - b|, mm.
 double rms_mm(const Points& a, const Points& b, const ClothModel& cloth) {
@@ -97,8 +94,6 @@ void dump(const CompareOptions& o, const ClothModel& cloth, const std::string& g
   save_mesh(TriMesh{x, cloth.faces}, o.dump_dir + "/" + garment + "_" + method + ".obj");
 }
 
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
 // K of a method "newtonK" (K >= 1 Newton iterations per step), else 0.
 int newton_cap(const std::string& method) {
   constexpr std::string_view kPrefix = "newton";
@@ -109,10 +104,6 @@ int newton_cap(const std::string& method) {
     k = 10 * k + (method[i] - '0');
   }
   return k;
-}
-
-std::string fixed(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
 }
 
 }  // namespace
@@ -410,10 +401,7 @@ int run_peers_command(const PeersCommandOptions& options) {
   co.log = &std::cerr;
   std::vector<CaseResult> results;
   for (const std::string& spec : options.cases) {
-    // SCENE.yaml[:MOTION.bag]
-    const size_t colon = spec.find(".yaml:");
-    const std::string scene_path = colon == std::string::npos ? spec : spec.substr(0, colon + 5);
-    const std::string motion = colon == std::string::npos ? "" : spec.substr(colon + 6);
+    const auto [scene_path, motion] = parse_scene_case(spec);
     SceneConfig config = SceneConfig::load(scene_path);
     config.solver = "newton";
     config.rest.enabled = false;  // the reference steps every frame
@@ -446,13 +434,8 @@ int run_peers_command(const PeersCommandOptions& options) {
   const std::string table = compare_table(results);
   std::cout << table;
   if (!options.output.empty()) {
-    const std::filesystem::path prefix(options.output);
-    if (prefix.has_parent_path()) std::filesystem::create_directories(prefix.parent_path());
     const auto write = [&](const std::string& ext, const std::string& text) {
-      const std::string path = options.output + ext;
-      std::ofstream out(path);
-      out << text;
-      if (!out) throw Error("hood_peers: cannot write " + path);
+      report::write_output(options.output, ext, text, "hood_peers");
     };
     write(".json", compare_json(results, options.command, options.machine));
     write(".csv", compare_csv(results));

@@ -70,4 +70,10 @@ void SceneMotion::body_at(double t, BodyFrame& out) {
   }
 }
 
+SceneCase parse_scene_case(const std::string& spec) {
+  const size_t colon = spec.find(".yaml:");
+  if (colon == std::string::npos) return {spec, ""};
+  return {spec.substr(0, colon + 5), spec.substr(colon + 6)};
+}
+
 }  // namespace hood_cloth

@@ -16,6 +16,7 @@
 #include <set>
 #include <tuple>
 
+#include "hood_cloth/core/report.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/ros/scene_edit.h"
 #include "hood_cloth/ros/scene_motion.h"
@@ -25,13 +26,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Clock = std::chrono::steady_clock;
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using report::fixed;
+using report::median;
+using report::number;
 
 // Kinetic (velocity (x_curr - x_prev) / dt), stretching, bending and gravity energy of a garment
 // state (J). `potential` is the garment's, prepared once without a body (those three terms do not
@@ -84,13 +81,8 @@ const char* bound_name(MaterialBound b) {
   return "?";
 }
 
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 double number_of(const nlohmann::json& j, const char* key) {
   return j.at(key).is_null() ? kNaN : j.at(key).get<double>();
-}
-
-std::string fixed(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
 }
 
 std::string run_key(const std::string& scene, const std::string& motion,
@@ -123,26 +115,16 @@ std::vector<StressCondition> standard_conditions() {
 
 Material bounded_material(const Material& material, const MaterialRange& range,
                           MaterialBound bound) {
-  Material m = material;
-  switch (bound) {
-    case MaterialBound::kScene:
-      break;
-    case MaterialBound::kMin:
-    case MaterialBound::kHalfMin: {
-      const double f = bound == MaterialBound::kMin ? 1.0 : 0.5;
-      m = Material{f * range.area_density_min, f * range.mu_min, f * range.lambda_min,
-                   f * range.bending_min};
-      break;
-    }
-    case MaterialBound::kMax:
-    case MaterialBound::kDoubleMax: {
-      const double f = bound == MaterialBound::kMax ? 1.0 : 2.0;
-      m = Material{f * range.area_density_max, f * range.mu_max, f * range.lambda_max,
-                   f * range.bending_max};
-      break;
-    }
+  if (bound == MaterialBound::kScene) return material;
+  const double f = bound == MaterialBound::kHalfMin     ? 0.5
+                   : bound == MaterialBound::kDoubleMax ? 2.0
+                                                        : 1.0;
+  if (bound == MaterialBound::kMin || bound == MaterialBound::kHalfMin) {
+    return Material{f * range.area_density_min, f * range.mu_min, f * range.lambda_min,
+                    f * range.bending_min};
   }
-  return m;
+  return Material{f * range.area_density_max, f * range.mu_max, f * range.lambda_max,
+                  f * range.bending_max};
 }
 
 bool applies(const StressCondition& condition, const SceneModel& model) {
@@ -532,9 +514,7 @@ int run_stress_command(const StressCommandOptions& options) {
     throw Error("hood_stress: --report-only needs --output");
   }
   for (const std::string& spec : options.report_only ? std::vector<std::string>{} : options.cases) {
-    const size_t colon = spec.find(".yaml:");
-    const std::string scene_path = colon == std::string::npos ? spec : spec.substr(0, colon + 5);
-    const std::string motion_bag = colon == std::string::npos ? "" : spec.substr(colon + 6);
+    const auto [scene_path, motion_bag] = parse_scene_case(spec);
     SceneConfig config = SceneConfig::load(scene_path);
     config.solver = "newton";
     const SceneModel newton = SceneModel::build(config);
@@ -574,10 +554,7 @@ int run_stress_command(const StressCommandOptions& options) {
   std::cout << table;
   if (!options.output.empty()) {
     const auto write = [&](const std::string& ext, const std::string& text) {
-      const std::string path = options.output + ext;
-      std::ofstream out(path);
-      out << text;
-      if (!out) throw Error("hood_stress: cannot write " + path);
+      report::write_output(options.output, ext, text, "hood_stress");
     };
     write(".json", stress_json(results, options.command, options.machine));
     write(".csv", stress_csv(results));

@@ -40,4 +40,12 @@ class SceneMotion {
   Isometry root_ = Isometry::Identity();
 };
 
+/// A case of the measuring tools' command lines: "SCENE.yaml" (the scene with its own motion) or
+/// "SCENE.yaml:MOTION.bag" (another motion bag).
+struct SceneCase {
+  std::string scene;
+  std::string motion;  ///< "" = the scene's own
+};
+SceneCase parse_scene_case(const std::string& spec);
+
 }  // namespace hood_cloth
