@@ -85,6 +85,11 @@ double number_of(const nlohmann::json& j, const char* key) {
   return j.at(key).is_null() ? kNaN : j.at(key).get<double>();
 }
 
+// One decimal, or a mantissa and exponent for the values of a rollout that blew up.
+std::string compact(double v) {
+  return std::isfinite(v) && std::abs(v) >= 1e5 ? fmt::format("{:.1e}", v) : fixed(v, 1);
+}
+
 std::string run_key(const std::string& scene, const std::string& motion,
                     const std::string& condition, const std::string& solver, int frames) {
   return fmt::format("{}|{}|{}|{}|{}", scene, motion, condition, solver, frames);
@@ -304,6 +309,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   for (size_t g = 0; g < tally.size(); ++g) {
     StressResult r = tally[g].r;
     if (tally[g].pending) ++r.unrecovered_events;
+    if (model.body_faces.rows() == 0) r.max_penetration = kNaN;  // no body to be inside
     if (!tally[g].dead) {
       r.energy_drift = r.energy_end - r.energy_start;
       const double weight = model.garments[g].cloth.mass.sum() * model.config.physics.gravity;
@@ -426,8 +432,8 @@ std::string stress_table(const std::vector<StressResult>& results) {
       const auto it = order.find(r->condition);
       return it == order.end() ? static_cast<int>(order.size()) : it->second;
     };
-    return std::make_tuple(a->garment, a->motion, rank(a), a->solver) <
-           std::make_tuple(b->garment, b->motion, rank(b), b->solver);
+    return std::make_tuple(a->garment, a->motion, rank(a), a->solver, -a->motion_frames) <
+           std::make_tuple(b->garment, b->motion, rank(b), b->solver, -b->motion_frames);
   });
   std::string s;
   std::string last;
@@ -443,8 +449,8 @@ std::string stress_table(const std::vector<StressResult>& results) {
     }
     s += fmt::format("  {:<15} {:<8} {:>7} {:>7} {:>6} {:>6} {:>6}% {:>7} {:>9} {:>7} {:>5}\n",
                      r->condition, r->solver, r->motion_frames, fixed(r->median_ms, 1),
-                     r->nan_frames, r->guard_frames, fixed(100 * r->max_edge_strain, 1),
-                     fixed(1e3 * r->max_penetration, 1), fixed(r->drift_mm, 1),
+                     r->nan_frames, r->guard_frames, compact(100 * r->max_edge_strain),
+                     compact(1e3 * r->max_penetration), compact(r->drift_mm),
                      r->events == 0 ? std::string("-") : std::to_string(r->max_recover_frames),
                      r->events == 0 ? std::string("-") : std::to_string(r->unrecovered_events));
   }

@@ -81,7 +81,7 @@ struct StressResult {
   int guard_frames = 0;
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over edges and steps
   double max_edge_stretch = 0;
-  double max_penetration = 0;  ///< m, deepest vertex inside the body over the steps
+  double max_penetration = 0;  ///< m, deepest vertex inside the body over the steps (NaN: none)
   /// Mechanical energy (kinetic + stretching + bending + gravity, J) after the first settle and
   /// after the last one, both with the body at rest; drift = end - start (J) and as the rise of
   /// the garment's centre of mass that much energy would give (mm). NaN when not finite.
