@@ -120,9 +120,10 @@ std::string resolve_pattern(const YAML::Node& node, const Where& body, const Res
   const Where where = body.sub("mesh_pattern");
   const auto pattern = read<std::string>(node, where);
   const std::string name = fs::path(pattern).filename().string();
-  // One integer conversion, a width of two digits at most (a wider one makes huge names).
+  // One integer conversion, a width of two digits at most (a wider one makes huge names). The
+  // length check comes first: libstdc++'s regex recurses per character.
   static const std::regex kOneInteger(R"(^([^%]|%%)*%0?[0-9]?[0-9]?[diu]([^%]|%%)*$)");
-  if (!std::regex_match(name, kOneInteger)) {
+  if (name.size() > 255 || !std::regex_match(name, kOneInteger)) {
     where.fail(fmt::format("'{}': the file name needs exactly one integer conversion such as %04d",
                            pattern));
   }
