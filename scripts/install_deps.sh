@@ -36,6 +36,11 @@ packages=(
   libbullet-dev libmujoco-dev libqhull-dev libgl-dev
 )
 
+# HOOD_LIST_PACKAGES=1 prints the list and installs nothing (scripts/audit_deps.py reads it).
+if [ "${HOOD_LIST_PACKAGES:-0}" = 1 ]; then
+  printf '%s\n' "${packages[@]}"
+  exit 0
+fi
 if [ "${HOOD_SKIP_APT:-0}" = 1 ]; then exit 0; fi
 
 missing=()
