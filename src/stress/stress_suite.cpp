@@ -465,6 +465,73 @@ std::string stress_table(const std::vector<StressResult>& results) {
   return s;
 }
 
+std::string stress_markdown(const std::vector<StressResult>& results) {
+  std::map<std::string, int> order;
+  for (const StressCondition& c : standard_conditions()) {
+    order.emplace(c.name, static_cast<int>(order.size()));
+  }
+  std::vector<std::string> garments;  // in the order they first appear
+  for (const StressResult& r : results) {
+    if (std::find(garments.begin(), garments.end(), r.garment) == garments.end()) {
+      garments.push_back(r.garment);
+    }
+  }
+  const auto sorted = [&](auto keep) {
+    std::vector<const StressResult*> rows;
+    for (const StressResult& r : results) {
+      if (keep(r)) rows.push_back(&r);
+    }
+    const auto rank = [&](const StressResult* r) {
+      const auto g = std::find(garments.begin(), garments.end(), r->garment) - garments.begin();
+      const auto c = order.find(r->condition);
+      return std::make_tuple(g, r->motion,
+                             c == order.end() ? static_cast<int>(order.size()) : c->second);
+    };
+    std::stable_sort(rows.begin(), rows.end(), [&](const StressResult* a, const StressResult* b) {
+      return rank(a) < rank(b);
+    });
+    return rows;
+  };
+  const auto pen = [](const StressResult* r) { return compact(1e3 * r->max_penetration); };
+  const auto strain = [](const StressResult* r) { return compact(100 * r->max_edge_strain) + "%"; };
+  const auto recover = [](const StressResult* r) {
+    if (r->events == 0) return std::string("-");
+    if (r->unrecovered_events == 0) return std::to_string(r->max_recover_frames);
+    return fmt::format("{} ({} of {} not)", r->max_recover_frames, r->unrecovered_events,
+                       r->events);
+  };
+
+  std::string s =
+      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm | recover |\n"
+      "|---|---|---|---|---|---|---|---|---|\n";
+  for (const StressResult* r : sorted(
+           [](const StressResult& r) { return r.solver == "network" && r.requested_frames > 1; })) {
+    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r->garment, r->condition,
+                     r->motion_frames, r->nan_frames, r->guard_frames, strain(r), pen(r),
+                     compact(r->drift_mm), recover(r));
+  }
+  s += "\n| garment | condition | frames | network: guard | strain | pen mm | drift mm | recover "
+       "| Newton: NaN | strain | pen mm | drift mm | recover | Newton ms/step |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const StressResult* n : sorted([](const StressResult& r) { return r.solver == "newton"; })) {
+    const StressResult* net = nullptr;  // the network on the same frames
+    for (const StressResult& r : results) {
+      if (r.solver == "network" && r.scene == n->scene && r.motion == n->motion &&
+          r.condition == n->condition && r.requested_frames == n->requested_frames) {
+        net = &r;
+      }
+    }
+    const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
+    s += fmt::format(
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", n->garment,
+        n->condition, n->motion_frames,
+        cell([](const StressResult* r) { return std::to_string(r->guard_frames); }), cell(strain),
+        cell(pen), cell([](const StressResult* r) { return compact(r->drift_mm); }), cell(recover),
+        n->nan_frames, strain(n), pen(n), compact(n->drift_mm), recover(n), fixed(n->median_ms, 0));
+  }
+  return s;
+}
+
 int run_stress_command(const StressCommandOptions& options) {
   if (options.frames < 1 || options.newton_frames < 1 || options.threads < 0) {
     throw Error("hood_stress: --frames and --newton-frames must be >= 1, --threads >= 0");
@@ -565,6 +632,7 @@ int run_stress_command(const StressCommandOptions& options) {
     write(".json", stress_json(results, options.command, options.machine));
     write(".csv", stress_csv(results));
     write(".txt", fmt::format("$ {}\n# {}\n", options.command, options.machine) + table);
+    write(".md", stress_markdown(results));
   }
   return 0;
 }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 
 #include "../common/grid_mesh.h"
@@ -277,6 +278,7 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   std::ifstream txt(o.output + ".txt");
   const std::string table((std::istreambuf_iterator<char>(txt)), std::istreambuf_iterator<char>());
   EXPECT_NE(table.find("jerk_0.25m"), std::string::npos) << table;
+  EXPECT_EQ(count_lines(o.output + ".md"), 2 + 3 + 1 + 2 + 2);  // both tables' heads and rows
   // A damaged results file names itself and the line.
   std::ofstream(o.output + ".jsonl", std::ios::app) << "{broken\n";
   try {
@@ -285,6 +287,62 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("stress.jsonl:4"), std::string::npos) << e.what();
   }
+}
+
+TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFrames) {
+  StressResult net;
+  net.scene = "skirt_scene";
+  net.motion = "walk";
+  net.garment = "skirt";
+  net.condition = "teleport_0.5m";
+  net.solver = "network";
+  net.requested_frames = 10000;
+  net.motion_frames = 10080;
+  net.guard_frames = 9991;
+  net.max_edge_strain = 30.422;
+  net.max_penetration = 0.05;
+  net.drift_mm = 1.7e5;
+  net.events = 67;
+  net.max_recover_frames = 8;
+  net.unrecovered_events = 34;
+  StressResult newton = net;
+  newton.solver = "newton";
+  newton.requested_frames = 1;
+  newton.motion_frames = 360;
+  newton.guard_frames = 0;
+  newton.max_edge_strain = 0.095;
+  newton.max_penetration = 0.0;
+  newton.drift_mm = -0.3;
+  newton.unrecovered_events = 0;
+  newton.max_recover_frames = 2;
+  newton.median_ms = 215.4;
+  StressResult towel = newton;  // no body: no penetration; no network run on its frames
+  towel.scene = towel.garment = "towel";
+  towel.condition = "speed_1x";
+  towel.events = 0;
+  towel.max_penetration = std::numeric_limits<double>::quiet_NaN();
+  // Newton's runs in the suite's order of conditions, whatever the order of the results.
+  const std::string md = stress_markdown({towel, newton, net});
+  EXPECT_NE(md.find("| skirt | teleport_0.5m | 10080 | 0 | 9991 | 3042.2% | 50.0 | 1.7e+05 | "
+                    "8 (34 of 67 not) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| skirt | teleport_0.5m | 360 | - | - | - | - | - | 0 | 9.5% | 0.0 | -0.3 | "
+                    "2 | 215 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| towel | speed_1x | 360 | - | - | - | - | - | 0 | 9.5% | - | -0.3 | - | "
+                    "215 |"),
+            std::string::npos)
+      << md;
+  net.requested_frames = 1;  // now on Newton's frames: beside it, and out of the long table
+  net.motion_frames = 360;
+  const std::string paired = stress_markdown({newton, net});
+  EXPECT_NE(paired.find("| skirt | teleport_0.5m | 360 | 9991 | 3042.2% | 50.0 | 1.7e+05 | 8 (34 "
+                        "of 67 not) | 0 | 9.5% |"),
+            std::string::npos)
+      << paired;
+  EXPECT_EQ(paired.find("| 10080 |"), std::string::npos) << paired;
 }
 
 TEST(StressSuite, TheCommandNamesUnknownConditionsAndSolvers) {

@@ -118,6 +118,9 @@ StressResult parse_result_line(const std::string& line);
 std::string stress_csv(const std::vector<StressResult>& results);
 /// A plain-text table, the network and Newton side by side per garment and condition.
 std::string stress_table(const std::vector<StressResult>& results);
+/// The README's two Markdown tables: every network run longer than one loop, then each Newton
+/// run beside the network's run of the same frames ("-" where that one has not run).
+std::string stress_markdown(const std::vector<StressResult>& results);
 
 /// The hood_stress command.
 struct StressCommandOptions {
