@@ -278,7 +278,8 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   std::ifstream txt(o.output + ".txt");
   const std::string table((std::istreambuf_iterator<char>(txt)), std::istreambuf_iterator<char>());
   EXPECT_NE(table.find("jerk_0.25m"), std::string::npos) << table;
-  EXPECT_EQ(count_lines(o.output + ".md"), 2 + 3 + 1 + 2 + 2);  // both tables' heads and rows
+  // Newton runs only: the long network table is its head alone, then three Newton rows.
+  EXPECT_EQ(count_lines(o.output + ".md"), 2 + 2 + 3);
   // A damaged results file names itself and the line.
   std::ofstream(o.output + ".jsonl", std::ios::app) << "{broken\n";
   try {
