@@ -12,12 +12,15 @@ Two measurements, combined by `report`:
 2. `snapshot OUT.json` then any commands then `report`: the access time of every file of every
    installed package is recorded; the commands run (the README's two commands, the screenshot
    script...) with the root filesystem mounted `strictatime`, so each read of a file updates its
-   atime; `report` lists, for each entry, the files of its exclusive closure that were read.
-   An entry whose closure had no file read is not used by those commands.
+   atime; `report` counts, for each entry, the files of its own and of the rest of its exclusive
+   closure that were read. An entry none of whose files was read and whose exclusive closure had
+   no file read either is not used by those commands. Reads that every installed package gets
+   (Python's egg-info scans, rospack's package.xml crawl, catkin's profile.d hooks) do not count.
 """
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -73,33 +76,49 @@ def snapshot(args):
           file=sys.stderr)
 
 
+# Files read for every installed package alike, whatever the commands need: Python's and
+# rospack's crawls of every package's metadata, catkin's setup sourcing every profile.d hook.
+CRAWLED = re.compile(r"\.(egg|dist)-info/|^/usr/share/doc/|^/etc/catkin/profile\.d/|/package\.xml$")
+
+
+def files_read(package, before):
+    """Files of PACKAGE whose access time moved since the snapshot, crawled metadata apart."""
+    return [f for f in package_files(package) if f in before and not CRAWLED.search(f)
+            and os.stat(f).st_atime_ns != before[f]]
+
+
+def verdict(row):
+    if row["own_read"]:
+        return "used"
+    if row["closure_read"]:
+        return "used through its Depends"
+    return "a Depends of other entries, not used itself" if not row["exclusive"] else "unused"
+
+
 def report(args):
     closures = json.load(open(args.closures))
     before = json.load(open(args.snapshot))["atime_ns"]
     rows = []
     for p in closures["listed"]:
+        own = files_read(p, before)
         excl = closures["exclusive"][p]
-        read = []
-        for q in excl:
-            for f in package_files(q):
-                if f in before and os.stat(f).st_atime_ns != before[f]:
-                    read.append((q, f))
-        rows.append({"package": p, "exclusive": excl, "read_files": len(read),
-                     "example": read[0][1] if read else None})
+        closure = [f for q in excl if q != p for f in files_read(q, before)]
+        row = {"package": p, "exclusive": excl, "own_read": len(own), "closure_read": len(closure),
+               "example": (own or closure or [None])[0]}
+        row["verdict"] = verdict(row)
+        rows.append(row)
     json.dump(rows, open(args.out + ".json", "w"), indent=1)
     with open(args.out + ".md", "w") as md:
-        md.write("| entry | packages only it brings in | their files read | example |\n")
-        md.write("|---|---|---|---|\n")
+        md.write("| entry | packages only it brings in | its files read | their files read "
+                 "| example | verdict |\n|---|---|---|---|---|---|\n")
         for r in rows:
-            verdict = ("(a Depends of other entries)" if not r["exclusive"] else
-                       f"{len(r['exclusive'])}")
-            md.write(f"| {r['package']} | {verdict} | {r['read_files']} | "
-                     f"{'`' + r['example'] + '`' if r['example'] else '-'} |\n")
-    unused = [r["package"] for r in rows if r["exclusive"] and r["read_files"] == 0]
-    redundant = [r["package"] for r in rows if not r["exclusive"]]
-    print(f"audit_deps: {len(rows)} entries; {len(redundant)} Depends of others: "
-          f"{' '.join(redundant) or '-'}; {len(unused)} with nothing read: "
-          f"{' '.join(unused) or '-'}")
+            example = f"`{r['example']}`" if r["example"] else "-"
+            md.write(f"| {r['package']} | {len(r['exclusive'])} | {r['own_read']} | "
+                     f"{r['closure_read']} | {example} | {r['verdict']} |\n")
+    for v in ("used", "used through its Depends", "a Depends of other entries, not used itself",
+              "unused"):
+        names = [r["package"] for r in rows if r["verdict"] == v]
+        print(f"audit_deps: {v}: {len(names)} {' '.join(names) if not v.startswith('used') else ''}")
 
 
 def main():
