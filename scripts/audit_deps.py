@@ -18,11 +18,13 @@ Two measurements, combined by `report`:
    (Python's egg-info scans, rospack's package.xml crawl, catkin's profile.d hooks) do not count.
 """
 import argparse
+import glob
 import json
 import os
 import re
 import subprocess
 import sys
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -67,11 +69,12 @@ def package_files(package):
 
 def snapshot(args):
     closures = json.load(open(args.closures))
+    taken_ns = time.time_ns()
     atimes = {}
     for p in closures["full"]:
         for f in package_files(p):
             atimes[f] = os.stat(f).st_atime_ns
-    json.dump({"atime_ns": atimes}, open(args.out, "w"))
+    json.dump({"taken_ns": taken_ns, "atime_ns": atimes}, open(args.out, "w"))
     print(f"audit_deps: {len(atimes)} files of {len(closures['full'])} packages recorded",
           file=sys.stderr)
 
@@ -81,10 +84,22 @@ def snapshot(args):
 CRAWLED = re.compile(r"\.(egg|dist)-info/|^/usr/share/doc/|^/etc/catkin/profile\.d/|/package\.xml$")
 
 
-def files_read(package, before):
-    """Files of PACKAGE whose access time moved since the snapshot, crawled metadata apart."""
-    return [f for f in package_files(package) if f in before and not CRAWLED.search(f)
-            and os.stat(f).st_atime_ns != before[f]]
+def bytecode_read(source, since_ns):
+    """Python imports a module from its __pycache__ (written by py3compile at install time, so
+    not in dpkg's file list) and only stats the .py: whether a cached .pyc was read since."""
+    if not source.endswith(".py"):
+        return False
+    stem = os.path.basename(source)[:-3]
+    caches = glob.glob(os.path.join(os.path.dirname(source), "__pycache__", stem + ".*.pyc"))
+    return any(os.stat(c).st_atime_ns > since_ns for c in caches)
+
+
+def files_read(package, snapshot):
+    """Files of PACKAGE read since the snapshot (a .py also through its .pyc), crawled metadata
+    apart."""
+    before, since = snapshot["atime_ns"], snapshot["taken_ns"]
+    return [f for f in package_files(package) if f in before and not CRAWLED.search(f) and (
+        os.stat(f).st_atime_ns != before[f] or bytecode_read(f, since))]
 
 
 def verdict(row):
@@ -97,12 +112,13 @@ def verdict(row):
 
 def report(args):
     closures = json.load(open(args.closures))
-    before = json.load(open(args.snapshot))["atime_ns"]
+    snapshot = json.load(open(args.snapshot))
+    snapshot.setdefault("taken_ns", os.stat(args.snapshot).st_mtime_ns)  # older snapshots
     rows = []
     for p in closures["listed"]:
-        own = files_read(p, before)
+        own = files_read(p, snapshot)
         excl = closures["exclusive"][p]
-        closure = [f for q in excl if q != p for f in files_read(q, before)]
+        closure = [f for q in excl if q != p for f in files_read(q, snapshot)]
         row = {"package": p, "exclusive": excl, "own_read": len(own), "closure_read": len(closure),
                "example": (own or closure or [None])[0]}
         row["verdict"] = verdict(row)

@@ -6,7 +6,7 @@ export DEBIAN_FRONTEND=noninteractive
 
 packages=(
   # toolchain
-  build-essential cmake pkg-config git clang-format
+  build-essential cmake pkgconf git clang-format
   # the libFuzzer harnesses of fuzz/ (scripts/build_fuzz.sh): clang and its libFuzzer runtime
   clang libclang-rt-dev
   # ROS 1 from Debian's own packages
@@ -21,7 +21,7 @@ packages=(
   liburdfdom-dev ros-robot-state-publisher
   python3-rostest librostest-dev libgtest-dev
   # cloth_node: nodelet, diagnostics, dynamic_reconfigure; rviz for the demo, xvfb for screenshots
-  libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
+  libnodeletlib-dev libnodeletlib-tools pluginlib-dev
   libdiagnostic-updater-dev libdiagnostic-msgs-dev
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   rviz xvfb x11-apps netpbm
