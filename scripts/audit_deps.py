@@ -84,6 +84,9 @@ def snapshot(args):
 CRAWLED = re.compile(r"\.(egg|dist)-info/|^/usr/share/doc/|^/etc/catkin/profile\.d/|/package\.xml$")
 
 
+COMMAND_DIRS = {"/usr/bin", "/usr/sbin", "/bin", "/sbin"}
+
+
 def bytecode_read(source, since_ns):
     """Python imports a module from its __pycache__ (written by py3compile at install time, so
     not in dpkg's file list) and only stats the .py: whether a cached .pyc was read since."""
@@ -95,11 +98,24 @@ def bytecode_read(source, since_ns):
 
 
 def files_read(package, snapshot):
-    """Files of PACKAGE read since the snapshot (a .py also through its .pyc), crawled metadata
-    apart."""
-    before, since = snapshot["atime_ns"], snapshot["taken_ns"]
-    return [f for f in package_files(package) if f in before and not CRAWLED.search(f) and (
-        os.stat(f).st_atime_ns != before[f] or bytecode_read(f, since))]
+    """Files of PACKAGE read since the snapshot, crawled metadata apart. A .py counts when its
+    .pyc was read; a command's symlink (pkg-config -> pkgconf) when its target was. Other
+    symlinks do not count: a -dev package's libfoo.so points to the runtime library that any
+    program loads, which says nothing of the -dev package."""
+    if "by_real_path" not in snapshot:
+        snapshot["by_real_path"] = {os.path.realpath(f): t for f, t in snapshot["atime_ns"].items()}
+    before, since = snapshot["by_real_path"], snapshot["taken_ns"]
+    read = []
+    for f in subprocess.run(["dpkg-query", "-L", package], capture_output=True,
+                            text=True).stdout.splitlines():
+        real = os.path.realpath(f)
+        if os.path.islink(f) and os.path.dirname(f) not in COMMAND_DIRS:
+            continue
+        if not os.path.isfile(real) or real not in before or CRAWLED.search(f):
+            continue
+        if os.stat(real).st_atime_ns != before[real] or bytecode_read(f, since):
+            read.append(f)
+    return read
 
 
 def verdict(row):
@@ -112,16 +128,21 @@ def verdict(row):
 
 def report(args):
     closures = json.load(open(args.closures))
+    tried = dict(t.split("=", 1) for t in args.tried)
     snapshot = json.load(open(args.snapshot))
     snapshot.setdefault("taken_ns", os.stat(args.snapshot).st_mtime_ns)  # older snapshots
     rows = []
     for p in closures["listed"]:
         own = files_read(p, snapshot)
         excl = closures["exclusive"][p]
-        closure = [f for q in excl if q != p for f in files_read(q, snapshot)]
+        per_package = [files_read(q, snapshot) for q in excl if q != p]
+        closure = [f for files in per_package for f in files]
+        busiest = max(per_package, key=len, default=[])  # the example: its most-read Depends
         row = {"package": p, "exclusive": excl, "own_read": len(own), "closure_read": len(closure),
-               "example": (own or closure or [None])[0]}
+               "example": (own or busiest or [None])[0]}
         row["verdict"] = verdict(row)
+        if row["verdict"] == "unused" and p in tried:
+            row["verdict"] = f"no file read, but tried out of the list it fails: {tried[p]}"
         rows.append(row)
     json.dump(rows, open(args.out + ".json", "w"), indent=1)
     with open(args.out + ".md", "w") as md:
@@ -131,9 +152,10 @@ def report(args):
             example = f"`{r['example']}`" if r["example"] else "-"
             md.write(f"| {r['package']} | {len(r['exclusive'])} | {r['own_read']} | "
                      f"{r['closure_read']} | {example} | {r['verdict']} |\n")
-    for v in ("used", "used through its Depends", "a Depends of other entries, not used itself",
-              "unused"):
-        names = [r["package"] for r in rows if r["verdict"] == v]
+    verdicts = {}
+    for r in rows:
+        verdicts.setdefault(r["verdict"], []).append(r["package"])
+    for v, names in verdicts.items():
         print(f"audit_deps: {v}: {len(names)} {' '.join(names) if not v.startswith('used') else ''}")
 
 
@@ -153,6 +175,9 @@ def main():
     s.add_argument("closures")
     s.add_argument("snapshot")
     s.add_argument("out", help="prefix: writes OUT.json and OUT.md")
+    s.add_argument("--tried", action="append", default=[], metavar="PACKAGE=RESULT",
+                   help="what leaving PACKAGE out did in the bare root (existence checks, such "
+                        "as CMake's find_path, leave no atime)")
     s.set_defaults(run=report)
     args = ap.parse_args()
     args.run(args)
