@@ -82,8 +82,7 @@ def snapshot(args):
 # Files read for every installed package alike, whatever the commands need: Python's and
 # rospack's crawls of every package's metadata, catkin's setup sourcing every profile.d hook.
 CRAWLED = re.compile(r"\.(egg|dist)-info/|^/usr/share/doc/|^/etc/catkin/profile\.d/|/package\.xml$")
-
-
+# Where a symlink is a command's name (run by that name, so its use is the target's).
 COMMAND_DIRS = {"/usr/bin", "/usr/sbin", "/bin", "/sbin"}
 
 
