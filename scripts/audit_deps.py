@@ -59,12 +59,15 @@ def simulate(args):
               open(args.out, "w"), indent=1)
 
 
-def package_files(package):
-    """Regular files of an installed package (dpkg -L), empty if it is not installed."""
+def dpkg_paths(package):
+    """Every path dpkg lists for an installed package; empty if it is not installed."""
     res = subprocess.run(["dpkg-query", "-L", package], capture_output=True, text=True)
-    if res.returncode != 0:
-        return []
-    return [f for f in res.stdout.splitlines() if os.path.isfile(f) and not os.path.islink(f)]
+    return res.stdout.splitlines() if res.returncode == 0 else []
+
+
+def package_files(package):
+    """Regular files of an installed package, symlinks apart."""
+    return [f for f in dpkg_paths(package) if os.path.isfile(f) and not os.path.islink(f)]
 
 
 def snapshot(args):
@@ -105,8 +108,7 @@ def files_read(package, snapshot):
         snapshot["by_real_path"] = {os.path.realpath(f): t for f, t in snapshot["atime_ns"].items()}
     before, since = snapshot["by_real_path"], snapshot["taken_ns"]
     read = []
-    for f in subprocess.run(["dpkg-query", "-L", package], capture_output=True,
-                            text=True).stdout.splitlines():
+    for f in dpkg_paths(package):
         real = os.path.realpath(f)
         if os.path.islink(f) and os.path.dirname(f) not in COMMAND_DIRS:
             continue

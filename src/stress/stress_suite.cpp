@@ -95,6 +95,15 @@ std::string run_key(const std::string& scene, const std::string& motion,
   return fmt::format("{}|{}|{}|{}|{}", scene, motion, condition, solver, frames);
 }
 
+// A condition's place in standard_conditions(); unknown names after them all. Orders tables.
+int condition_rank(const std::string& condition) {
+  const std::vector<StressCondition> all = standard_conditions();
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (all[i].name == condition) return static_cast<int>(i);
+  }
+  return static_cast<int>(all.size());
+}
+
 }  // namespace
 
 std::vector<StressCondition> standard_conditions() {
@@ -421,17 +430,10 @@ std::string stress_csv(const std::vector<StressResult>& results) {
 
 std::string stress_table(const std::vector<StressResult>& results) {
   // Garment by garment, the conditions in the suite's order, the solvers side by side.
-  std::map<std::string, int> order;
-  for (const StressCondition& c : standard_conditions()) {
-    order.emplace(c.name, static_cast<int>(order.size()));
-  }
   std::vector<const StressResult*> rows;
   for (const StressResult& r : results) rows.push_back(&r);
   std::stable_sort(rows.begin(), rows.end(), [&](const StressResult* a, const StressResult* b) {
-    const auto rank = [&](const StressResult* r) {
-      const auto it = order.find(r->condition);
-      return it == order.end() ? static_cast<int>(order.size()) : it->second;
-    };
+    const auto rank = [](const StressResult* r) { return condition_rank(r->condition); };
     return std::make_tuple(a->garment, a->motion, rank(a), a->solver, -a->motion_frames) <
            std::make_tuple(b->garment, b->motion, rank(b), b->solver, -b->motion_frames);
   });
@@ -466,10 +468,6 @@ std::string stress_table(const std::vector<StressResult>& results) {
 }
 
 std::string stress_markdown(const std::vector<StressResult>& results) {
-  std::map<std::string, int> order;
-  for (const StressCondition& c : standard_conditions()) {
-    order.emplace(c.name, static_cast<int>(order.size()));
-  }
   std::vector<std::string> garments;  // in the order they first appear
   for (const StressResult& r : results) {
     if (std::find(garments.begin(), garments.end(), r.garment) == garments.end()) {
@@ -483,9 +481,7 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
     }
     const auto rank = [&](const StressResult* r) {
       const auto g = std::find(garments.begin(), garments.end(), r->garment) - garments.begin();
-      const auto c = order.find(r->condition);
-      return std::make_tuple(g, r->motion,
-                             c == order.end() ? static_cast<int>(order.size()) : c->second);
+      return std::make_tuple(g, r->motion, condition_rank(r->condition));
     };
     std::stable_sort(rows.begin(), rows.end(), [&](const StressResult* a, const StressResult* b) {
       return rank(a) < rank(b);
@@ -513,14 +509,14 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
   s += "\n| garment | condition | frames | network: guard | strain | pen mm | drift mm | recover "
        "| Newton: NaN | strain | pen mm | drift mm | recover | Newton ms/step |\n"
        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, const StressResult*> by_key;  // the last run of each key
+  for (const StressResult& r : results) {
+    by_key[run_key(r.scene, r.motion, r.condition, r.solver, r.requested_frames)] = &r;
+  }
   for (const StressResult* n : sorted([](const StressResult& r) { return r.solver == "newton"; })) {
-    const StressResult* net = nullptr;  // the network on the same frames
-    for (const StressResult& r : results) {
-      if (r.solver == "network" && r.scene == n->scene && r.motion == n->motion &&
-          r.condition == n->condition && r.requested_frames == n->requested_frames) {
-        net = &r;
-      }
-    }
+    const auto same_frames =
+        by_key.find(run_key(n->scene, n->motion, n->condition, "network", n->requested_frames));
+    const StressResult* net = same_frames == by_key.end() ? nullptr : same_frames->second;
     const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
     s += fmt::format(
         "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", n->garment,
