@@ -13,6 +13,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -183,21 +184,34 @@ void timed_loop(benchmark::State& state, const std::string& key, F&& step) {
   state.counters["peak_rss_MB"] = peak_rss_mb();
 }
 
-// avx512 false: the engine held to its AVX2 kernels, to show what the AVX-512 ones add.
-void run_engine(benchmark::State& state, int c, int threads, bool avx512) {
+// The engine's kernels: "" AVX-512 (the default), "_avx2" held to its AVX2 kernels (what the
+// AVX-512 ones add), "_bf16" on its AVX512_BF16 kernels (EngineOptions::bf16; the counter
+// bf16_deviation is max |a_bf16 - a_f32| / max |a_f32| on the case's step).
+void run_engine(benchmark::State& state, int c, int threads, const std::string& kernels) {
   Context& ctx = Context::get();
   EngineOptions options;
   options.threads = threads;
-  options.avx512 = avx512;
+  options.avx512 = kernels != "_avx2";
+  options.bf16 = kernels == "_bf16";
   InferenceEngine engine(ctx.model, options);
   const std::vector<GarmentStepInput> inputs{ctx.input(c)};
   std::vector<Points> out;
   engine.predict(inputs, &out);  // first frame: buffers grow
-  timed_loop(state, fmt::format("engine{}/{}/{}", avx512 ? "" : "_avx2", Context::name(c), threads),
-             [&] {
-               engine.predict(inputs, &out);
-               benchmark::DoNotOptimize(out.front().data());
-             });
+  if (options.bf16) {
+    InferenceEngine f32(ctx.model, EngineOptions{});
+    const std::vector<float> reference = f32.forward(engine.last_batch());
+    const std::vector<float>& rounded = engine.forward(engine.last_batch());
+    float diff = 0, scale = 0;
+    for (size_t i = 0; i < reference.size(); ++i) {
+      diff = std::max(diff, std::abs(rounded[i] - reference[i]));
+      scale = std::max(scale, std::abs(reference[i]));
+    }
+    state.counters["bf16_deviation"] = scale > 0 ? diff / scale : 0.0f;
+  }
+  timed_loop(state, fmt::format("engine{}/{}/{}", kernels, Context::name(c), threads), [&] {
+    engine.predict(inputs, &out);
+    benchmark::DoNotOptimize(out.front().data());
+  });
   state.counters["vertices"] = inputs.front().x_curr->rows();
   state.counters["nodes"] = engine.stats().num_nodes;
   state.counters["GFLOP/s"] =
@@ -206,6 +220,7 @@ void run_engine(benchmark::State& state, int c, int threads, bool avx512) {
   state.counters["workspace_MB"] = static_cast<double>(engine.stats().buffer_bytes) / (1 << 20);
   state.counters["simd"] = engine.stats().simd ? 1 : 0;
   state.counters["avx512"] = engine.stats().avx512 ? 1 : 0;
+  state.counters["bf16"] = engine.stats().bf16 ? 1 : 0;
 }
 
 void run_libtorch(benchmark::State& state, int c, int threads) {
@@ -330,10 +345,10 @@ void register_benchmarks() {
     const std::string name = Context::name(c);
     const bool big = c >= static_cast<int>(kGarments.size()) + 3;  // 16k and 64k
     for (int t : {1, 2}) {
-      for (bool avx512 : {true, false}) {
+      for (const std::string kernels : {"", "_avx2", "_bf16"}) {
         benchmark::RegisterBenchmark(
-            fmt::format("engine{}/{}/threads:{}", avx512 ? "" : "_avx2", name, t).c_str(),
-            [c, t, avx512](benchmark::State& state) { run_engine(state, c, t, avx512); })
+            fmt::format("engine{}/{}/threads:{}", kernels, name, t).c_str(),
+            [c, t, kernels](benchmark::State& state) { run_engine(state, c, t, kernels); })
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
       }

@@ -136,14 +136,29 @@ class ThreadPool {
 
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+/// bfloat16 bits of `f`, rounded to nearest even as VCVTNEPS2BF16 rounds (NaN stays NaN).
+std::uint16_t to_bfloat16(float f) {
+  std::uint32_t u = 0;
+  std::memcpy(&u, &f, sizeof u);
+  if ((u & 0x7fffffffu) > 0x7f800000u) return static_cast<std::uint16_t>((u >> 16) | 0x40u);
+  u += 0x7fffu + ((u >> 16) & 1u);
+  return static_cast<std::uint16_t>(u >> 16);
+}
+
 /// One linear map, stored twice: W^T (in x out, row-major) for the Eigen kernel and, when out is a
 /// multiple of kPanel, in panels of kPanel output columns (panel p: in x kPanel) so the SIMD
-/// micro-kernel reads it contiguously.
+/// micro-kernel reads it contiguously; a third time as bfloat16 panels for the BF16 kernel:
+/// panel p, input pair q holds (W^T[2q][j], W^T[2q + 1][j]) for its 16 columns j, the pairs a
+/// VDPBF16PS lane multiplies (an odd last input is paired with zero).
 struct Dense {
   int in = 0, out = 0;
   RowMatrix wt;
   std::vector<float> panels;
-  std::vector<float> bias;  // empty: none
+  std::vector<std::uint16_t> panels_bf16;  // (out / kPanel) x pairs() x kPanel x 2
+  std::vector<float> bias;                 // empty: none
+
+  /// Input pairs of the BF16 layout.
+  int pairs() const { return (in + 1) / 2; }
 
   template <class W>
   static Dense build(int in, int out, W&& weight, const float* bias) {
@@ -160,6 +175,16 @@ struct Dense {
         for (int k = 0; k < in; ++k) {
           for (int j = 0; j < kPanel; ++j) {
             d.panels[(static_cast<size_t>(p) * in + k) * kPanel + j] = d.wt(k, p * kPanel + j);
+          }
+        }
+      }
+      const int pairs = d.pairs();
+      d.panels_bf16.assign(static_cast<size_t>(pairs) * out * 2, 0);
+      for (int p = 0; p < out / kPanel; ++p) {
+        for (int k = 0; k < in; ++k) {
+          for (int j = 0; j < kPanel; ++j) {
+            d.panels_bf16[((static_cast<size_t>(p) * pairs + k / 2) * kPanel + j) * 2 + k % 2] =
+                to_bfloat16(d.wt(k, p * kPanel + j));
           }
         }
       }
@@ -182,6 +207,15 @@ bool cpu_has_avx2_fma() {
 bool cpu_has_avx512f() {
 #if defined(HOOD_ENGINE_X86)
   return __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+
+bool cpu_has_avx512_bf16() {
+#if defined(HOOD_ENGINE_X86)
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bf16");
 #else
   return false;
 #endif
@@ -257,15 +291,12 @@ __attribute__((target("avx2,fma"))) void gemm_simd(const Dense& d, int m, const 
   }
 }
 
-// The AVX-512 kernel: C[MR x 16 NP] (=|+=) A[MR x k] * NP adjacent panels, one zmm per row and
-// panel. On cores with full-width 512-bit FMA units (this VM's EPYC) it does twice the AVX2
-// kernel's work per instruction; the panel layout is the same.
+// The accumulators of an AVX-512 tile: C, the bias or zero in; C out, with ReLU when asked.
 template <int MR, int NP>
-__attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, int lda,
-                                                         const float* b, std::size_t panel_stride,
-                                                         const float* bias, float* c, int ldc,
-                                                         Init init, bool relu) {
-  __m512 acc[MR][NP];
+__attribute__((target("avx512f"), always_inline)) inline void load_tile_512(__m512 (&acc)[MR][NP],
+                                                                            const float* bias,
+                                                                            const float* c, int ldc,
+                                                                            Init init) {
 #pragma GCC unroll 8
   for (int r = 0; r < MR; ++r) {
 #pragma GCC unroll 2
@@ -275,17 +306,12 @@ __attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, 
                                             : _mm512_setzero_ps();
     }
   }
-  for (int kk = 0; kk < k; ++kk) {
-    __m512 bv[NP];
-#pragma GCC unroll 2
-    for (int p = 0; p < NP; ++p) bv[p] = _mm512_loadu_ps(b + p * panel_stride + kk * kPanel);
-#pragma GCC unroll 8
-    for (int r = 0; r < MR; ++r) {
-      const __m512 av = _mm512_set1_ps(a[r * lda + kk]);
-#pragma GCC unroll 2
-      for (int p = 0; p < NP; ++p) acc[r][p] = _mm512_fmadd_ps(av, bv[p], acc[r][p]);
-    }
-  }
+}
+
+template <int MR, int NP>
+__attribute__((target("avx512f"), always_inline)) inline void store_tile_512(__m512 (&acc)[MR][NP],
+                                                                             float* c, int ldc,
+                                                                             bool relu) {
   // ReLU as a zero-masked max: GCC 12's _mm512_max_ps passes an undefined vector that
   // -Wmaybe-uninitialized reports.
   const __m512 zero = _mm512_setzero_ps();
@@ -297,6 +323,30 @@ __attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, 
                        relu ? _mm512_maskz_max_ps(0xFFFF, acc[r][p], zero) : acc[r][p]);
     }
   }
+}
+
+// The AVX-512 kernel: C[MR x 16 NP] (=|+=) A[MR x k] * NP adjacent panels, one zmm per row and
+// panel. On cores with full-width 512-bit FMA units (this VM's EPYC) it does twice the AVX2
+// kernel's work per instruction; the panel layout is the same.
+template <int MR, int NP>
+__attribute__((target("avx512f"))) void micro_kernel_512(int k, const float* a, int lda,
+                                                         const float* b, std::size_t panel_stride,
+                                                         const float* bias, float* c, int ldc,
+                                                         Init init, bool relu) {
+  __m512 acc[MR][NP];
+  load_tile_512(acc, bias, c, ldc, init);
+  for (int kk = 0; kk < k; ++kk) {
+    __m512 bv[NP];
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) bv[p] = _mm512_loadu_ps(b + p * panel_stride + kk * kPanel);
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const __m512 av = _mm512_set1_ps(a[r * lda + kk]);
+#pragma GCC unroll 2
+      for (int p = 0; p < NP; ++p) acc[r][p] = _mm512_fmadd_ps(av, bv[p], acc[r][p]);
+    }
+  }
+  store_tile_512(acc, c, ldc, relu);
 }
 
 template <int NP, std::size_t... R>
@@ -342,6 +392,102 @@ __attribute__((target("avx512f"))) void gemm_avx512(const Dense& d, int m, const
                        relu);
   }
 }
+
+// ---- BF16: inputs and weights rounded to bfloat16, products summed in float32 ----------------
+// VDPBF16PS adds a pair of bfloat16 products to each float lane: twice the FLOPs of an FMA per
+// instruction. Rounding the operands to 8 significant bits moves the accelerations by ~1.5e-2
+// of their largest value (InferenceEngine.Bf16KernelsStayWithinTheirBound, bench_engine), so it
+// is a switch, off by default.
+
+constexpr int kMaxBf16Inputs = 1024;  // widest layer input the kernel's stack tile takes
+
+#define HOOD_BF16_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512bf16")))
+
+// C[MR x 16 NP] (=|+=) A[MR x 2 pairs] * NP adjacent BF16 panels; `a` holds each row's bfloat16
+// pairs as 32-bit words (lda words apart).
+template <int MR, int NP>
+HOOD_BF16_TARGET void micro_kernel_bf16(int pairs, const std::uint32_t* a, int lda,
+                                        const std::uint16_t* b, std::size_t panel_stride,
+                                        const float* bias, float* c, int ldc, Init init,
+                                        bool relu) {
+  __m512 acc[MR][NP];
+  load_tile_512(acc, bias, c, ldc, init);
+  for (int q = 0; q < pairs; ++q) {
+    __m512bh bv[NP];
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) {
+      bv[p] = reinterpret_cast<__m512bh>(
+          _mm512_loadu_si512(b + p * panel_stride + static_cast<std::size_t>(q) * 2 * kPanel));
+    }
+#pragma GCC unroll 8
+    for (int r = 0; r < MR; ++r) {
+      const __m512bh av = reinterpret_cast<__m512bh>(
+          _mm512_set1_epi32(static_cast<int>(a[static_cast<std::size_t>(r) * lda + q])));
+#pragma GCC unroll 2
+      for (int p = 0; p < NP; ++p) acc[r][p] = _mm512_dpbf16_ps(acc[r][p], av, bv[p]);
+    }
+  }
+  store_tile_512(acc, c, ldc, relu);
+}
+
+template <int NP, std::size_t... R>
+constexpr auto tail_kernels_bf16(std::index_sequence<R...>) {
+  return std::array{&micro_kernel_bf16<static_cast<int>(R) + 1, NP>...};
+}
+
+// Rows [0, m) of A (row r at a + r lda, `in` floats) as bfloat16, `2 pairs` per row (an odd
+// last input paired with zero), into out.
+HOOD_BF16_TARGET void rows_to_bf16(const float* a, int lda, int m, int in, std::uint16_t* out) {
+  const int width = 2 * ((in + 1) / 2);
+  for (int r = 0; r < m; ++r) {
+    const float* src = a + static_cast<std::size_t>(r) * lda;
+    std::uint16_t* dst = out + static_cast<std::size_t>(r) * width;
+    int k = 0;
+    for (; k + 16 <= in; k += 16) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst + k),
+                          reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(_mm512_loadu_ps(src + k))));
+    }
+    if (k < in) {
+      const __mmask16 mask = static_cast<__mmask16>((1u << (in - k)) - 1u);
+      _mm256_mask_storeu_epi16(
+          dst + k, mask,
+          reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(_mm512_maskz_loadu_ps(mask, src + k))));
+    }
+    if (in % 2 != 0) dst[in] = 0;
+  }
+}
+
+// One tile of up to kTileRows512 rows is converted once, then run against every panel (the
+// layer's bfloat16 weights, in x out x 2 bytes, stay in L1/L2 across tiles).
+HOOD_BF16_TARGET void gemm_bf16(const Dense& d, int m, const float* a, int lda, float* c, int ldc,
+                                Init init, bool relu) {
+  const float* bias = d.bias.empty() ? nullptr : d.bias.data();
+  if (init == Init::kBias && bias == nullptr) init = Init::kZero;
+  const int panels = d.out / kPanel;
+  const int pairs = d.pairs();
+  const std::size_t stride = static_cast<std::size_t>(pairs) * 2 * kPanel;
+  alignas(64) std::uint32_t tile[kTileRows512 * (kMaxBf16Inputs / 2)];
+  static constexpr auto tails1 = tail_kernels_bf16<1>(std::make_index_sequence<kTileRows512>());
+  static constexpr auto tails2 = tail_kernels_bf16<2>(std::make_index_sequence<kTileRows512>());
+  for (int i = 0; i < m; i += kTileRows512) {
+    const int rows = std::min(kTileRows512, m - i);
+    rows_to_bf16(a + static_cast<std::size_t>(i) * lda, lda, rows, d.in,
+                 reinterpret_cast<std::uint16_t*>(tile));
+    float* ci = c + static_cast<std::size_t>(i) * ldc;
+    int p = 0;
+    for (; p + 2 <= panels; p += 2) {
+      tails2[static_cast<size_t>(rows - 1)](pairs, tile, pairs, d.panels_bf16.data() + p * stride,
+                                            stride, bias != nullptr ? bias + p * kPanel : nullptr,
+                                            ci + p * kPanel, ldc, init, relu);
+    }
+    if (p < panels) {
+      tails1[static_cast<size_t>(rows - 1)](pairs, tile, pairs, d.panels_bf16.data() + p * stride,
+                                            stride, bias != nullptr ? bias + p * kPanel : nullptr,
+                                            ci + p * kPanel, ldc, init, relu);
+    }
+  }
+}
+#undef HOOD_BF16_TARGET
 #endif
 
 void gemm_eigen(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init,
@@ -361,14 +507,18 @@ void gemm_eigen(const Dense& d, int m, const float* a, int lda, float* c, int ld
 }
 
 /// Which matrix kernels the engine runs.
-enum class Kernels { kPortable, kAvx2, kAvx512 };
+enum class Kernels { kPortable, kAvx2, kAvx512, kAvx512Bf16 };
 
 /// C[m x out] (=|+=) A[m x in] W^T (+ b), then ReLU when asked; rows lda / ldc floats apart.
 void gemm(const Dense& d, int m, const float* a, int lda, float* c, int ldc, Init init, bool relu,
           Kernels kernels) {
   if (m <= 0) return;
 #if defined(HOOD_ENGINE_X86)
-  if (kernels == Kernels::kAvx512 && !d.panels.empty()) {
+  if (kernels == Kernels::kAvx512Bf16 && !d.panels_bf16.empty() && d.in <= kMaxBf16Inputs) {
+    gemm_bf16(d, m, a, lda, c, ldc, init, relu);
+    return;
+  }
+  if ((kernels == Kernels::kAvx512 || kernels == Kernels::kAvx512Bf16) && !d.panels.empty()) {
     gemm_avx512(d, m, a, lda, c, ldc, init, relu);
     return;
   }
@@ -746,9 +896,10 @@ struct InferenceEngine::Impl {
         normalizers(data.normalizers),
         options(checked(opts)),
         simd(opts.simd && cpu_has_avx2_fma()),
-        kernels(!simd                              ? Kernels::kPortable
-                : opts.avx512 && cpu_has_avx512f() ? Kernels::kAvx512
-                                                   : Kernels::kAvx2),
+        kernels(!simd                                               ? Kernels::kPortable
+                : opts.avx512 && opts.bf16 && cpu_has_avx512_bf16() ? Kernels::kAvx512Bf16
+                : opts.avx512 && cpu_has_avx512f()                  ? Kernels::kAvx512
+                                                                    : Kernels::kAvx2),
         pool(options.threads),
         builder(data.config) {
     const int width =
@@ -768,7 +919,8 @@ struct InferenceEngine::Impl {
     slot_used.assign(2 + model.max_step_levels, 0);
     stats.threads = options.threads;
     stats.simd = simd;
-    stats.avx512 = kernels == Kernels::kAvx512;
+    stats.avx512 = kernels == Kernels::kAvx512 || kernels == Kernels::kAvx512Bf16;
+    stats.bf16 = kernels == Kernels::kAvx512Bf16;
   }
 
   static EngineOptions checked(EngineOptions o) {
@@ -1277,6 +1429,8 @@ void InferenceEngine::predict(const std::vector<GarmentStepInput>& inputs,
     }
   }
 }
+
+bool InferenceEngine::bf16_available() { return cpu_has_avx512_bf16(); }
 
 const GraphBatch& InferenceEngine::last_batch() const { return impl_->batch; }
 const EngineStats& InferenceEngine::stats() const { return impl_->stats; }

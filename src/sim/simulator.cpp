@@ -173,6 +173,7 @@ Simulator::Simulator(const SceneModel& model) : model_(model) {
     }
     EngineOptions options;
     options.threads = model.config.network.threads;
+    options.bf16 = model.config.network.precision == "bfloat16";
     try {
       engine_ = std::make_unique<InferenceEngine>(*model.network, options);
     } catch (const Error& e) {

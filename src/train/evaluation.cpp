@@ -41,6 +41,19 @@ Points coast(const Sequence& s) {
 
 using Method = std::function<Points(Sequence&)>;
 
+// Mean of a - b over the free vertices (m): a systematic offset, which the RMS alone does not
+// tell from scatter.
+Eigen::RowVector3d free_mean_difference(const ClothModel& cloth, const Points& a, const Points& b) {
+  Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+  int n = 0;
+  for (Eigen::Index v = 0; v < a.rows(); ++v) {
+    if (cloth.is_pinned(static_cast<int>(v))) continue;
+    sum += a.row(v) - b.row(v);
+    ++n;
+  }
+  return n > 0 ? Eigen::RowVector3d(sum / n) : sum;
+}
+
 }  // namespace
 
 EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log,
@@ -149,8 +162,10 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               const auto [s2, n] = free_squared_distance(ref.cloth(), xc, x);
               sq[name].first += s2;
               sq[name].second += n;
-              line += fmt::format(" | {} r {:.3g} rms {:.2f} mm", name, r,
-                                  n > 0 ? 1e3 * std::sqrt(s2 / n) : kNaN);
+              const Eigen::RowVector3d bias = 1e3 * free_mean_difference(ref.cloth(), xc, x);
+              line += fmt::format(" | {} r {:.3g} rms {:.2f} mm (mean {:+.2f} {:+.2f} {:+.2f})",
+                                  name, r, n > 0 ? 1e3 * std::sqrt(s2 / n) : kNaN, bias.x(),
+                                  bias.y(), bias.z());
             }
             say(line);
           }

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <random>
@@ -256,16 +257,27 @@ TEST(InferenceEngine, ResultDoesNotDependOnThreadsOrBlockSize) {
   EXPECT_LT(max_abs_diff(portable.forward(batch), reference), 1e-5 * max_abs(reference));
 }
 
+// Latent 48: three 16-column panels, one pair and one single for the AVX-512 kernels.
+ModelData three_panel_model(const Scenes& s) {
+  NetworkConfig config = small_config();
+  config.latent_size = 48;
+  return random_model(config, &s, 11);
+}
+
+// Blocks of 16 rows: partial tiles of the 8-row AVX-512 kernels.
+EngineOptions partial_tile_options() {
+  EngineOptions options;
+  options.block_rows = 16;
+  return options;
+}
+
 // The AVX-512 matrix kernels (where the CPU has AVX512F) against the AVX2 ones: the same fused
 // multiply-adds in the same order, so the same bits. Latent 48 is three 16-column panels: one
 // pair and one single; blocks of 16 rows leave partial tiles.
 TEST(InferenceEngine, Avx512KernelsGiveTheAvx2Bits) {
   const Scenes s;
-  NetworkConfig config = small_config();
-  config.latent_size = 48;
-  const ModelData model = random_model(config, &s, 11);
-  EngineOptions options;
-  options.block_rows = 16;
+  const ModelData model = three_panel_model(s);
+  EngineOptions options = partial_tile_options();
   options.avx512 = false;
   InferenceEngine avx2(model, options);
   EXPECT_FALSE(avx2.stats().avx512);
@@ -280,6 +292,45 @@ TEST(InferenceEngine, Avx512KernelsGiveTheAvx2Bits) {
   const std::vector<float> reference = avx2.forward(batch);
   EXPECT_EQ(widest.forward(batch), reference);
   EXPECT_GT(max_abs(reference), 0.0f);
+}
+
+// The BF16 kernels (where the CPU has AVX512_BF16) round every layer's input and weights to
+// bfloat16 (8 significant bits) and sum in float32: not the float32 bits, but within a bound of
+// them. Latent 48 (a panel pair and a single), odd input widths (the 11 + 9 + 4 node-encoder
+// features) and blocks of 16 rows (partial tiles) take every path of the kernel.
+TEST(InferenceEngine, Bf16KernelsStayWithinTheirBound) {
+  const Scenes s;
+  const ModelData model = three_panel_model(s);
+  EngineOptions options = partial_tile_options();
+  InferenceEngine f32(model, options);
+  options.bf16 = true;
+  InferenceEngine bf16(model, options);
+  EXPECT_FALSE(f32.stats().bf16);
+#if defined(__x86_64__)
+  const bool has_bf16 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bf16");
+  EXPECT_EQ(bf16.stats().bf16, has_bf16);
+#endif
+  std::vector<Points> out;
+  bf16.predict({s.with_body, s.bare}, &out);
+  const GraphBatch batch = bf16.last_batch();
+  const std::vector<float> reference = f32.forward(batch);
+  const std::vector<float> rounded = bf16.forward(batch);
+  ASSERT_EQ(rounded.size(), reference.size());
+  const double scale = max_abs(reference);
+  ASSERT_GT(scale, 0.0);
+  const double deviation = max_abs_diff(rounded, reference) / scale;
+  std::printf("bf16 against float32: max |difference| / max |value| = %.3g\n", deviation);
+  EXPECT_LT(deviation, 1e-2);
+  if (bf16.stats().bf16) {
+    EXPECT_GT(deviation, 0.0);  // the rounding happened
+  } else {
+    EXPECT_EQ(rounded, reference);  // no BF16 on this CPU: the float32 kernels
+  }
+  // The same bits for every thread count (blocks never share a receiver).
+  options.threads = 2;
+  InferenceEngine two(model, options);
+  EXPECT_EQ(two.forward(batch), rounded);
 }
 
 TEST(InferenceEngine, SkippingTheBodyIsIdenticalToRunningItOnZeroEdges) {

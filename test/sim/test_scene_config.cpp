@@ -76,6 +76,8 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
       {"body: {type: urdf}\n" + garment, "needs 'urdf'"},
       {"frames: [{name: a, rest_pose: {xyz: [1, 2]}}]\n" + garment, "list of 3 numbers"},
       {"solver: {type: magic}\n" + garment, "'magic' is not one of newton, network"},
+      {"solver: {precision: half}\n" + garment,
+       "solver.precision: 'half' is not one of float32, bfloat16"},
       {"[1, 2\n", "not valid YAML"},
       {"body: {type: mesh_sequence, mesh_pattern: square.obj}\n" + garment,
        "body.mesh_pattern: 'square.obj': the file name needs exactly one integer conversion"},

@@ -184,6 +184,36 @@ TEST(NetworkSolver, WithoutTheEnergyReportTheStepsAreTheSame) {
   }
 }
 
+// solver.precision: bfloat16 runs the engine on its BF16 kernels where the CPU has them
+// (float32 elsewhere): steps within the kernels' bound of the float32 steps.
+TEST(NetworkSolver, Bfloat16PrecisionStaysNearTheFloat32Steps) {
+  const NetworkScene s(", precision: bfloat16");
+  const SceneConfig rounded = SceneConfig::load(s.scene);
+  EXPECT_EQ(rounded.network.precision, "bfloat16");
+  SceneConfig exact = rounded;
+  exact.network.precision = "float32";
+  const SceneModel rounded_model = model_with_body(rounded), exact_model = model_with_body(exact);
+  Simulator a(exact_model), b(rounded_model);
+  EXPECT_FALSE(a.engine()->stats().bf16);
+  EXPECT_EQ(b.engine()->stats().bf16, InferenceEngine::bf16_available());
+  SceneState sa, sb;
+  a.reset(sa);
+  b.reset(sb);
+  for (int k = 1; k <= 3; ++k) {
+    // Each step from the same state: one step's rounding, not a rollout's divergence.
+    sb = sa;
+    a.step(sa, frame_at(exact_model, k));
+    b.step(sb, frame_at(rounded_model, k));
+    for (size_t g = 0; g < exact_model.garments.size(); ++g) {
+      const Points step = sa.x_curr[g] - sb.x_prev[g];
+      const double moved = step.cwiseAbs().maxCoeff();
+      ASSERT_GT(moved, 0.0);
+      EXPECT_LT((sa.x_curr[g] - sb.x_curr[g]).cwiseAbs().maxCoeff(), 2e-2 * moved + 1e-7)
+          << "garment " << g << " step " << k;
+    }
+  }
+}
+
 TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
   const NetworkScene s;
   const SceneModel model = model_with_body(SceneConfig::load(s.scene));

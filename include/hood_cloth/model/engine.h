@@ -40,6 +40,13 @@ struct EngineOptions {
   /// The same bits as AVX2 (the same fused multiply-adds in the same order); false keeps AVX2,
   /// to compare.
   bool avx512 = true;
+  /// With simd and avx512: the matrix products on AVX512_BF16 dot products where the CPU has
+  /// them (each layer's input and weights rounded to bfloat16, sums in float32; else the float32
+  /// kernels, see EngineStats::bf16). About twice the matrix throughput, not the float32 bits:
+  /// accelerations move by ~1.5e-2 of their largest value at HOOD's size (bench_engine's
+  /// bf16_deviation; the tests bound a small network at 1e-2). Off by default: the parity with
+  /// libtorch (1e-4) holds for float32 only.
+  bool bf16 = false;
 };
 
 /// What the last step did and what the engine holds.
@@ -59,6 +66,7 @@ struct EngineStats {
   int threads = 1;               ///< threads in use
   bool simd = false;             ///< whether the AVX2/FMA kernels are in use
   bool avx512 = false;           ///< whether the matrix products run on the AVX-512 kernels
+  bool bf16 = false;             ///< whether they run on the AVX512_BF16 kernels
 };
 
 /// Runs a trained HOOD network on garment batches. Not thread-safe: one engine per caller (it
@@ -95,6 +103,10 @@ class InferenceEngine {
   /// (m) into `out` (resized). Throws ModelError when the sizes disagree.
   static void integrate(const GraphBatch& batch, const std::vector<float>& accelerations,
                         std::vector<float>* out);
+
+  /// Whether this CPU runs the BF16 kernels (AVX512F, AVX512BW, AVX512VL and AVX512_BF16):
+  /// where it does not, EngineOptions::bf16 falls back to float32.
+  static bool bf16_available();
 
   /// The batch predict() built and normalised last (its features are normalised).
   const GraphBatch& last_batch() const;

@@ -64,6 +64,11 @@ struct NetworkSolverConfig {
   /// the fallback guard needs Newton's step: a live node's saving. Scene key
   /// `solver: {report_energy: ...}`.
   bool report_energy = true;
+  /// The engine's matrix precision: "float32" (the default; parity with libtorch) or "bfloat16"
+  /// (EngineOptions::bf16: about twice the matrix throughput where the CPU has AVX512_BF16,
+  /// accelerations within ~1.5e-2 of float32's largest; float32 elsewhere). Scene key
+  /// `solver: {precision: ...}`.
+  std::string precision = "float32";
 };
 
 /// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and
