@@ -1430,6 +1430,12 @@ void InferenceEngine::predict(const std::vector<GarmentStepInput>& inputs,
   }
 }
 
+std::string describe_kernels(const EngineStats& stats) {
+  if (stats.bf16) return "bfloat16 AVX512_BF16";
+  if (stats.avx512) return "float32 AVX-512";
+  return stats.simd ? "float32 AVX2" : "float32 portable";
+}
+
 bool InferenceEngine::bf16_available() { return cpu_has_avx512_bf16(); }
 
 const GraphBatch& InferenceEngine::last_batch() const { return impl_->batch; }

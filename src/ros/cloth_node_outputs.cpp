@@ -183,9 +183,14 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
 
 std::string ClothNode::Impl::solver_description() const {
   if (!model.network) return "newton";
-  const int threads =
-      sim && sim->engine() ? sim->engine()->stats().threads : model.config.network.threads;
-  return fmt::format("network ({}, {} engine thread(s))", model.config.network.weights, threads);
+  if (!sim || !sim->engine()) {
+    return fmt::format("network ({}, {} engine thread(s), solver.precision {})",
+                       model.config.network.weights, model.config.network.threads,
+                       model.config.network.precision);
+  }
+  const EngineStats& engine_stats = sim->engine()->stats();
+  return fmt::format("network ({}, {} engine thread(s), {} kernels)", model.config.network.weights,
+                     engine_stats.threads, describe_kernels(engine_stats));
 }
 
 }  // namespace hood_cloth

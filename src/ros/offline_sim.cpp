@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "hood_cloth/model/engine.h"
 #include "hood_cloth/ros/bag_io.h"
 #include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/sim/simulator.h"
@@ -206,15 +207,21 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   summary["motion"] = motion_path;
   summary["output"] = options.output;
   summary["solver"] = config.solver;
-  if (network) summary["weights"] = config.network.weights;
+  if (network) {
+    summary["weights"] = config.network.weights;
+    // What ran, which differs from solver.precision where the CPU has no AVX512_BF16.
+    summary["engine_kernels"] = describe_kernels(sim.engine()->stats());
+  }
   summary["dt"] = dt;
   summary["input_frames"] = total;
   summary["steps"] = state.frame;
   summary["wall_seconds"] = wall;
   int failures = 0;
   if (network) {
-    fmt::print("solver network: {} ({} engine thread(s)); ms/step is the batch's prediction\n",
-               config.network.weights, config.network.threads);
+    fmt::print(
+        "solver network: {} ({} engine thread(s), {} kernels); ms/step is the batch's "
+        "prediction\n",
+        config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()));
   } else {
     fmt::print("solver newton\n");
   }

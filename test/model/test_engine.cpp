@@ -306,11 +306,11 @@ TEST(InferenceEngine, Bf16KernelsStayWithinTheirBound) {
   options.bf16 = true;
   InferenceEngine bf16(model, options);
   EXPECT_FALSE(f32.stats().bf16);
-#if defined(__x86_64__)
-  const bool has_bf16 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bf16");
-  EXPECT_EQ(bf16.stats().bf16, has_bf16);
-#endif
+  EXPECT_EQ(bf16.stats().bf16, InferenceEngine::bf16_available());
+  // What the logs say ran: the BF16 kernels, or float32 ones where the CPU has no BF16.
+  EXPECT_EQ(describe_kernels(bf16.stats()),
+            bf16.stats().bf16 ? "bfloat16 AVX512_BF16" : describe_kernels(f32.stats()));
+  EXPECT_EQ(describe_kernels(f32.stats()).rfind("float32 ", 0), 0u);
   std::vector<Points> out;
   bf16.predict({s.with_body, s.bare}, &out);
   const GraphBatch batch = bf16.last_batch();

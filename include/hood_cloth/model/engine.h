@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "hood_cloth/core/types.h"
@@ -68,6 +69,10 @@ struct EngineStats {
   bool avx512 = false;           ///< whether the matrix products run on the AVX-512 kernels
   bool bf16 = false;             ///< whether they run on the AVX512_BF16 kernels
 };
+
+/// The matrix kernels an engine runs, for logs: "float32 AVX-512", "bfloat16 AVX512_BF16",
+/// "float32 AVX2" or "float32 portable".
+std::string describe_kernels(const EngineStats& stats);
 
 /// Runs a trained HOOD network on garment batches. Not thread-safe: one engine per caller (it
 /// uses its own threads inside a call).
