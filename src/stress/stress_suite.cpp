@@ -95,13 +95,17 @@ std::string run_key(const std::string& scene, const std::string& motion,
   return fmt::format("{}|{}|{}|{}|{}", scene, motion, condition, solver, frames);
 }
 
-// A condition's place in standard_conditions(); unknown names after them all. Orders tables.
+// A condition's place in standard_conditions(); unknown names after them all. Orders tables
+// (called from sort comparators: the order is built once).
 int condition_rank(const std::string& condition) {
-  const std::vector<StressCondition> all = standard_conditions();
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    if (all[i].name == condition) return static_cast<int>(i);
-  }
-  return static_cast<int>(all.size());
+  static const std::map<std::string, int> order = [] {
+    std::map<std::string, int> m;
+    for (const StressCondition& c : standard_conditions())
+      m.emplace(c.name, static_cast<int>(m.size()));
+    return m;
+  }();
+  const auto it = order.find(condition);
+  return it == order.end() ? static_cast<int>(order.size()) : it->second;
 }
 
 }  // namespace
