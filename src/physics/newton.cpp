@@ -39,6 +39,10 @@ void NewtonOptions::validate(const std::string& where) const {
   if (threads < 1) {
     throw PhysicsError(fmt::format("{}: threads must be >= 1, got {}", where, threads));
   }
+  if (contact_rounds < 0) {
+    throw PhysicsError(
+        fmt::format("{}: contact_rounds must be >= 0, got {}", where, contact_rounds));
+  }
 }
 
 namespace {
@@ -282,6 +286,44 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
   potential.value(x, &report.energy);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotential& potential,
+                                        const StepInputs& inputs, const TriangleBVH* bvh_next,
+                                        Points& x) {
+  NewtonReport total = solver.solve(potential, inputs, x);
+  if (bvh_next == nullptr || inputs.body.at_t == nullptr) return total;
+  // A re-solve starts next to its optimum, so its own initial gradient (the new contacts' push)
+  // is small: it converges to the first solve's tolerance, not to a fraction of that push.
+  const NewtonOptions first = solver.options();
+  NewtonOptions again_options = first;
+  again_options.absolute_tolerance =
+      std::max(first.absolute_tolerance, first.relative_tolerance * total.initial_gradient_norm);
+  for (int round = 0; round < first.contact_rounds; ++round) {
+    const int added = potential.add_contacts_at_next(x, *bvh_next);
+    if (added == 0) break;
+    solver.mutable_options() = again_options;
+    NewtonReport again;
+    try {
+      again = solver.solve(potential, inputs, x);
+    } catch (...) {
+      solver.mutable_options() = first;
+      throw;
+    }
+    solver.mutable_options() = first;
+    total.iterations += again.iterations;
+    total.line_search_failures += again.line_search_failures;
+    total.projected_iterations += again.projected_iterations;
+    total.hessian_shifts += again.hessian_shifts;
+    total.factorizations += again.factorizations;
+    total.seconds += again.seconds;
+    total.gradient_norm = again.gradient_norm;
+    total.converged = again.converged;
+    total.energy = again.energy;
+    ++total.contact_rounds;
+    total.contacts_added += added;
+  }
+  return total;
 }
 
 }  // namespace hood_cloth

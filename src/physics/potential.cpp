@@ -423,6 +423,51 @@ void IncrementalPotential::prepare(const StepInputs& inputs) {
   prepared_ = true;
 }
 
+int IncrementalPotential::add_contacts_at_next(const Points& x_next, const TriangleBVH& bvh_next) {
+  check_x(x_next, "add_contacts_at_next");
+  const BodyFrames& body = inputs_.body;
+  if (body.at_t == nullptr || body.faces->rows() == 0) return 0;
+  if (bvh_next.num_faces() != body.faces->rows() ||
+      bvh_next.vertices().rows() != body.at_next->rows() || bvh_next.vertices() != *body.at_next) {
+    throw PhysicsError(
+        "IncrementalPotential::add_contacts_at_next: bvh_next was not built (or refitted) on "
+        "body.at_next and body.faces");
+  }
+  // Contacts are grouped by vertex only loosely (prepare() adds at most one per vertex, earlier
+  // refreshes append), so the faces a vertex already has are looked up in a sorted copy.
+  std::vector<std::pair<int, int>> known;  // (vertex, face)
+  known.reserve(contacts_.size());
+  for (const Contact& k : contacts_) known.emplace_back(k.vertex, k.face);
+  std::sort(known.begin(), known.end());
+  int added = 0;
+  for (int v = 0; v < x_next.rows(); ++v) {
+    if (cloth_.is_pinned(v)) continue;
+    const Vec3 x = row(x_next, v);
+    const NearestFace near = bvh_next.nearest(x, params_.contact_search_radius);
+    if (near.face < 0) continue;
+    const Vec3 normal_next = face_normal(*body.at_next, *body.faces, near.face);
+    if (normal_next.squaredNorm() == 0.0 || normal_next.dot(x - near.point) >= 0.0) continue;
+    if (std::binary_search(known.begin(), known.end(), std::make_pair(v, near.face))) continue;
+    Contact k;
+    k.vertex = v;
+    k.face = near.face;
+    k.barycentric = near.barycentric;
+    k.point_next = near.point;
+    k.normal_next = normal_next;
+    k.point_t = Vec3::Zero();
+    for (int i = 0; i < 3; ++i) {
+      k.point_t += near.barycentric[i] * row(*body.at_t, (*body.faces)(near.face, i));
+    }
+    const Vec3 normal_t = face_normal(*body.at_t, *body.faces, near.face);
+    k.distance_t = normal_t.squaredNorm() > 0.0 ? normal_t.dot(row(*inputs_.x_curr, v) - k.point_t)
+                                                : (row(*inputs_.x_curr, v) - k.point_t).norm();
+    k.friction = false;  // friction stays with the contact found at t
+    contacts_.push_back(k);
+    ++added;
+  }
+  return added;
+}
+
 void IncrementalPotential::check_x(const Points& x, const char* where) const {
   if (!prepared_) {
     throw PhysicsError(fmt::format("IncrementalPotential::{}: prepare() was not called", where));

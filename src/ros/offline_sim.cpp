@@ -43,6 +43,7 @@ struct GarmentStats {
   double max_stretch = 0, max_compression = 0;  // max |l/l_rest - 1| is the larger of the two
   double energy = 0, gradient_norm = 0;         // sums over the steps that report them (J, J/m)
   long energy_steps = 0;                        // those steps (solver.report_energy)
+  long refresh_steps = 0, contacts_added = 0;   // Newton's contact refresh (contact_rounds)
   void add(const GarmentStepReport& r) {
     if (r.energy_reported) {
       energy += r.newton.energy.total();
@@ -54,6 +55,8 @@ struct GarmentStats {
     fallback_steps += r.fallback ? 1 : 0;
     asleep_steps += r.asleep ? 1 : 0;
     unconverged += r.newton.converged ? 0 : 1;
+    refresh_steps += r.newton.contact_rounds > 0 ? 1 : 0;
+    contacts_added += r.newton.contacts_added;
     iterations += r.newton.iterations;
     max_iterations = std::max(max_iterations, double(r.newton.iterations));
     seconds += r.newton.seconds;
@@ -107,7 +110,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     steps_csv << "step,time_s,garment,newton_iterations,converged,relative_residual,energy_j,"
                  "max_stretch,stretch_v0,stretch_v1,max_compression,max_penetration_mm,"
                  "deepest_vertex,finite,asleep,fallback,deepest_link,stretch_link,"
-                 "stretch_link_distance_mm\n";
+                 "stretch_link_distance_mm,contacts_added\n";
   }
   // Links are reported within 5 cm of the body (the distance the probe of the acceptance
   // run's analysis used); a body given as meshes has no link names.
@@ -147,13 +150,14 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       }
       steps_csv << fmt::format(
           "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},{}"
-          "\n",
+          ","
+          "{}\n",
           state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
           residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
           1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback, deepest_link,
-          stretch_link, stretch_distance);
+          stretch_link, stretch_distance, r.newton.contacts_added);
     }
   };
 
@@ -257,6 +261,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       out["max_newton_iterations"] = s.max_iterations;
       out["unconverged_steps"] = s.unconverged;
       out["worst_relative_residual"] = s.worst_relative_residual;
+      // Steps whose solution was inside a body face it had no contact with (solver key
+      // contact_rounds), and the contacts added for them.
+      out["contact_refresh_steps"] = s.refresh_steps;
+      out["contacts_added"] = s.contacts_added;
     }
     fmt::print(
         "{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>7.1f}% {:>5} {:>11.4g}\n", name,

@@ -280,9 +280,10 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   if (root["solver"]) {
     const auto& s = root["solver"];
     const auto w = top.sub("solver");
-    check_keys(s, w,
-               {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
-                "max_line_search", "weights", "threads", "report_energy", "precision"});
+    check_keys(
+        s, w,
+        {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
+         "contact_rounds", "weights", "threads", "report_energy", "precision"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
@@ -292,6 +293,7 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
     read_opt(s, "max_line_search", w, cfg.newton.max_line_search);
+    read_opt(s, "contact_rounds", w, cfg.newton.contact_rounds);
   }
   if (root["rest"]) {
     const auto& r = root["rest"];

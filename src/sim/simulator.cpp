@@ -314,7 +314,8 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       auto& w = work_[g];
       // Coasting: the natural first guess of an implicit step.
       w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
-      state.last_reports[g].newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+      state.last_reports[g].newton = solve_with_contact_refresh(
+          w.solver, *w.potential, w.inputs, has_body ? &bvh_next_ : nullptr, w.x_next);
       state.last_reports[g].energy_reported = true;
     }
   }
@@ -362,7 +363,8 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
           prepared_[g] = 1;
         }
         w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
-        report.newton = w.solver.solve(*w.potential, w.inputs, w.x_next);
+        report.newton = solve_with_contact_refresh(w.solver, *w.potential, w.inputs,
+                                                   has_body ? &bvh_next_ : nullptr, w.x_next);
         report.energy_reported = true;
         measure();
         if (!report.finite) {

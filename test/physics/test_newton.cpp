@@ -1,5 +1,6 @@
 // The Newton reference solver: exact free fall, settling of a pinned cloth with dissipated
-// mechanical energy, cloth dropped on a box and a sphere, hard steps, input validation.
+// mechanical energy, cloth dropped on a box and a sphere, contact refresh against a body that
+// swept over the cloth, hard steps, input validation.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -210,6 +211,86 @@ TEST(Newton, FrictionDragsClothAlongAMovingFloor) {
   const Eigen::Vector3d v = (s->x_curr - s->x_prev).colwise().mean().transpose() / s->dt;
   EXPECT_NEAR(v.x(), speed, 0.02 * speed);
   EXPECT_NEAR(v.y(), 0.0, 1e-6);
+}
+
+// A box sweeps over a cloth within one step, from beyond the contact search radius at t to 4 mm
+// over the cloth's plane at t+1; at t each vertex's nearest face is a plate 4.9 cm below, which
+// does not hold it against the box. The method's contact set (nearest face at t) leaves the
+// cloth inside the box; one round of contact refresh adds the box's bottom face and the
+// re-solved step is outside it.
+TEST(Newton, ContactRefreshPushesClothOutOfABodyThatSweptOverIt) {
+  const TriMesh rest = [] {
+    TriMesh m = grid_mesh(4, 4, 0.06, 0.06);
+    m.vertices.col(2).array() += 0.049;
+    return m;
+  }();
+  TriMesh box = make_box(Vec3(0.2, 0.2, 0.1));
+  TriMesh body;
+  body.vertices.resize(4 + box.num_vertices(), 3);
+  body.vertices.topRows(4) << -1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0;  // the plate, z = 0
+  body.faces.resize(2 + box.num_faces(), 3);
+  body.faces.topRows(2) << 0, 1, 2, 0, 2, 3;
+  body.faces.bottomRows(box.num_faces()) = box.faces.array() + 4;
+  Points box_next = box.vertices;
+  box_next.col(2).array() += 0.045 + 0.05;  // bottom face at z = 0.045, 4 mm over the cloth
+  Points box_t = box_next;
+  box_t.col(0).array() += 0.5;  // beyond the search radius at t
+  Points body_t = body.vertices, body_next = body.vertices;
+  body_t.bottomRows(box.num_vertices()) = box_t;
+  body_next.bottomRows(box.num_vertices()) = box_next;
+  const TriangleBVH bvh_t(body_t, body.faces), bvh_next(body_next, body.faces);
+  TriMesh box_at_next = box;
+  box_at_next.vertices = box_next;
+
+  for (int rounds : {0, 2}) {
+    auto s = make_sim(rest, {}, 1.0 / 30.0);
+    s->params.gravity = 0.0;  // the cloth stays where it is unless a contact moves it
+    s->potential = std::make_unique<IncrementalPotential>(s->cloth, s->params);
+    s->solver.mutable_options().contact_rounds = rounds;
+    StepInputs in;
+    in.x_prev = &s->x_prev;
+    in.x_curr = &s->x_curr;
+    in.dt = s->dt;
+    in.body = {&body_t, &body_next, &body.faces, &bvh_t};
+    s->potential->prepare(in);
+    const size_t contacts_at_t = s->potential->contacts().size();
+    EXPECT_EQ(contacts_at_t, 16u);  // every vertex, on the plate
+    Points x = s->x_curr;
+    const NewtonReport r = solve_with_contact_refresh(s->solver, *s->potential, in, &bvh_next, x);
+    ASSERT_TRUE(r.converged);
+    double deepest = 1.0;
+    for (int v = 0; v < x.rows(); ++v) {
+      deepest = std::min(deepest, test::convex_signed_distance(box_at_next, x.row(v).transpose()));
+    }
+    if (rounds == 0) {
+      EXPECT_EQ(r.contact_rounds, 0);
+      EXPECT_LT(deepest, -0.0039);  // not moved: 4 mm inside the box
+    } else {
+      EXPECT_EQ(r.contact_rounds, 1);  // the second round finds nothing to add
+      EXPECT_EQ(r.contacts_added, 16);
+      EXPECT_EQ(s->potential->contacts().size(), contacts_at_t + 16);
+      EXPECT_GT(deepest, 0.0);                      // outside the box ...
+      EXPECT_LT(deepest, s->params.collision_eps);  // ... in its penalty layer
+      EXPECT_EQ(s->potential->add_contacts_at_next(x, bvh_next), 0);
+    }
+  }
+
+  // The refresh is checked against the body at t+1 it is given.
+  auto s = make_sim(rest, {}, 1.0 / 30.0);
+  StepInputs in;
+  in.x_prev = &s->x_prev;
+  in.x_curr = &s->x_curr;
+  in.dt = s->dt;
+  in.body = {&body_t, &body_next, &body.faces, &bvh_t};
+  IncrementalPotential unprepared(s->cloth, s->params);
+  EXPECT_THROW(unprepared.add_contacts_at_next(s->x_curr, bvh_next), PhysicsError);
+  IncrementalPotential& p = *s->potential;
+  p.prepare(in);
+  EXPECT_THROW(p.add_contacts_at_next(s->x_curr, bvh_t), PhysicsError);  // built on body at t
+  EXPECT_THROW(p.add_contacts_at_next(s->x_curr.topRows(3), bvh_next), PhysicsError);
+  NewtonOptions bad;
+  bad.contact_rounds = -1;
+  EXPECT_THROW(NewtonSolver{bad}, PhysicsError);
 }
 
 TEST(Newton, AllPinnedIsAlreadySolved) {

@@ -38,8 +38,13 @@ struct NewtonOptions {
   /// Threads of the Hessian assembly, the caller's included (see
   /// IncrementalPotential::assemble_free_hessian); 1: no thread is started.
   int threads = 1;
+  /// Rounds of contact refresh after a solve (Simulator::step, solve_with_contact_refresh): each
+  /// adds the contacts the solution has with body faces it was not held against
+  /// (IncrementalPotential::add_contacts_at_next) and solves again from it; 0 keeps the method's
+  /// contact set (the nearest face at t), which is what the trainer's loss and hood_eval use.
+  int contact_rounds = 0;
   /// Throws PhysicsError naming `where` when a value is out of range (counts < 1, tolerances
-  /// negative or non-finite, armijo outside (0, 1)).
+  /// negative or non-finite, armijo outside (0, 1), contact_rounds < 0).
   void validate(const std::string& where) const;
 };
 
@@ -53,6 +58,8 @@ struct NewtonReport {
   int projected_iterations = 0;  ///< iterations that used the PSD-projected Hessian
   int hessian_shifts = 0;        ///< factorizations that needed a diagonal shift
   int factorizations = 0;        ///< sparse Cholesky factorizations, failed ones included
+  int contact_rounds = 0;        ///< contact refresh rounds that added contacts and re-solved
+  int contacts_added = 0;        ///< contacts those rounds added
 };
 
 /// Minimises the incremental potential over the free (non-pinned) vertices: Newton directions
@@ -84,5 +91,15 @@ class NewtonSolver {
   NewtonOptions options_;
   std::unique_ptr<Workspace> work_;
 };
+
+/// solver.solve(), then up to options().contact_rounds rounds of contact refresh against
+/// `bvh_next` (the body at t+1, built on inputs.body.at_next; null or no body: none): each adds
+/// the solution's missing contacts to `potential` and, when it added any, solves again from the
+/// solution. The report sums the iterations, factorizations, line-search failures and seconds
+/// of every solve and holds the last one's residual, convergence and energy. Throws what
+/// NewtonSolver::solve and IncrementalPotential::add_contacts_at_next throw.
+NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotential& potential,
+                                        const StepInputs& inputs, const TriangleBVH* bvh_next,
+                                        Points& x);
 
 }  // namespace hood_cloth

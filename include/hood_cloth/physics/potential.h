@@ -140,6 +140,18 @@ class IncrementalPotential {
   /// Sets the pinned rows of `x` (N x 3) to the step's pin targets (x_curr where none given).
   void apply_pins(Points& x) const;
 
+  /// Contact refresh (an extension of the method's contact set, for the Newton reference): for
+  /// every free vertex of `x_next` (N x 3, m; a solution of this step) inside the body at t+1
+  /// (negative signed distance to the nearest face, within contact_search_radius) while that face
+  /// is none of the vertex's contact faces, adds a contact with that face (its plane at t+1, no
+  /// friction; the penalty then acts within collision_eps of it as for any contact), so a
+  /// body part that swept into the cloth within the step, behind the face nearest at t, pushes
+  /// it out when the step is solved again. `bvh_next` must be built (or refitted) on
+  /// inputs().body.at_next and its faces. Returns the number of contacts added (0 without a
+  /// body). Throws PhysicsError when prepare() was not called, x_next is not N x 3 or `bvh_next`
+  /// does not match the body at t+1.
+  int add_contacts_at_next(const Points& x_next, const TriangleBVH& bvh_next);
+
   bool prepared() const { return prepared_; }
   const StepInputs& inputs() const { return inputs_; }
   const std::vector<Contact>& contacts() const { return contacts_; }

@@ -107,10 +107,17 @@ struct SceneConfig {
   std::string frames_motion;  ///< absolute path of a bag with /tf for `frames` ("" none)
   PhysicsParams physics;
   std::string solver = "newton";  ///< "newton" (the reference) or "network"
-  NewtonOptions newton;           ///< solver.* of the Newton solver
-  NetworkSolverConfig network;    ///< solver.weights, solver.threads of the network solver
-  RestConfig rest;                ///< rest.* (both solvers)
-  FallbackConfig fallback;        ///< fallback.* (network solver)
+  /// solver.* of the Newton solver. Scenes refresh contacts (solver.contact_rounds, default 2:
+  /// a step whose solution is inside a body face it was not held against is solved again with
+  /// that face), which the method's energy (nearest face at t) leaves out; 0 turns it off.
+  NewtonOptions newton = [] {
+    NewtonOptions o;
+    o.contact_rounds = 2;
+    return o;
+  }();
+  NetworkSolverConfig network;  ///< solver.weights, solver.threads of the network solver
+  RestConfig rest;              ///< rest.* (both solvers)
+  FallbackConfig fallback;      ///< fallback.* (network solver)
 
   /// Reads and validates a scene file. Relative paths resolve against the file's folder,
   /// package://hood_cloth/... against the package root. Garments may be given inline or as
