@@ -33,7 +33,7 @@ TEST(SceneConfig, ReadsEveryKeyAndResolvesPaths) {
       "frames:\n  - {name: gripper, rest_pose: {xyz: [1, 2, 3], rpy: [0, 0, 1.5707963267948966]}}\n"
       "garments:\n  - file: ../garments/square.yaml\n    material: {bending: 1e-6}\n"
       "physics: {collision_weight: 1000}\n"
-      "solver: {type: newton, max_iterations: 7}\n");
+      "solver: {type: newton, max_iterations: 7, contact_rounds: 1}\n");
   const SceneConfig cfg = SceneConfig::load(scene);
   EXPECT_EQ(cfg.name, "test");
   EXPECT_DOUBLE_EQ(cfg.dt, 0.02);
@@ -52,6 +52,10 @@ TEST(SceneConfig, ReadsEveryKeyAndResolvesPaths) {
   EXPECT_TRUE((cfg.frames[0].rest_pose.linear() * Vec3::UnitX()).isApprox(Vec3::UnitY(), 1e-12));
   EXPECT_DOUBLE_EQ(cfg.physics.collision_weight, 1000);
   EXPECT_EQ(cfg.newton.max_iterations, 7);
+  EXPECT_EQ(cfg.newton.contact_rounds, 1);
+  // Scenes refresh contacts unless they say otherwise; the solver itself keeps the method's.
+  EXPECT_EQ(SceneConfig().newton.contact_rounds, 2);
+  EXPECT_EQ(NewtonOptions().contact_rounds, 0);
 }
 
 TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
@@ -76,6 +80,7 @@ TEST(SceneConfig, ErrorsNameTheFileKeyAndReason) {
       {"body: {type: urdf}\n" + garment, "needs 'urdf'"},
       {"frames: [{name: a, rest_pose: {xyz: [1, 2]}}]\n" + garment, "list of 3 numbers"},
       {"solver: {type: magic}\n" + garment, "'magic' is not one of newton, network"},
+      {"solver: {contact_rounds: -1}\n" + garment, "solver: contact_rounds must be >= 0, got -1"},
       {"solver: {precision: half}\n" + garment,
        "solver.precision: 'half' is not one of float32, bfloat16"},
       {"[1, 2\n", "not valid YAML"},
