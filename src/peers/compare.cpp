@@ -195,6 +195,7 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       // The same Simulator, each step stopped after `cap` Newton iterations (or at convergence).
       SceneModel capped = model;
       capped.config.newton.max_iterations = cap;
+      capped.config.newton.contact_rounds = 0;  // a refresh's re-solve would add iterations
       SceneState state;
       const int converged = roll_out(capped, r, nullptr, state);
       r.note = fmt::format(
