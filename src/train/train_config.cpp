@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -63,6 +64,31 @@ void require(bool ok, const std::string& file, const std::string& what) {
   if (!ok) throw TrainError(fmt::format("{}: {}", file, what));
 }
 
+// A chain of `base` files longer than this is taken for a cycle.
+constexpr int kMaxBaseDepth = 8;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw TrainError(fmt::format("{}: cannot open the training configuration", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TrainConfig parse_layer(const std::string& yaml, const std::string& name, int depth);
+
+// The configuration a `base` key names, relative to the folder of the file that names it.
+TrainConfig load_base(const std::string& base, const std::string& name, int depth) {
+  namespace fs = std::filesystem;
+  const fs::path path =
+      fs::path(base).is_absolute() ? fs::path(base) : fs::path(name).parent_path() / base;
+  if (depth >= kMaxBaseDepth) {
+    throw TrainError(fmt::format("{}: 'base' chain deeper than {} files (a cycle?) at '{}'", name,
+                                 kMaxBaseDepth, path.string()));
+  }
+  return parse_layer(read_text(path.string()), path.string(), depth + 1);
+}
+
 }  // namespace
 
 int RolloutSchedule::steps_at(std::int64_t iteration) const {
@@ -79,24 +105,29 @@ double CollisionRamp::weight_at(std::int64_t iteration) const {
 }
 
 TrainConfig TrainConfig::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw TrainError(fmt::format("{}: cannot open the training configuration", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  TrainConfig c = parse(ss.str(), path);
+  TrainConfig c = parse(read_text(path), path);
   c.path = path;
   return c;
 }
 
 TrainConfig TrainConfig::parse(const std::string& yaml, const std::string& name) {
+  return parse_layer(yaml, name, 0);
+}
+
+namespace {
+
+TrainConfig parse_layer(const std::string& yaml, const std::string& name, int depth) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
   } catch (const YAML::Exception& e) {
     throw TrainError(fmt::format("{}: invalid YAML: {}", name, e.what()));
   }
-  TrainConfig c;
   MapReader top(root, "", name);
+  std::string base;
+  top.get("base", &base);
+  // This file's keys go over its base's (a whole list replaces the base's list).
+  TrainConfig c = base.empty() ? TrainConfig() : load_base(base, name, depth);
 
   MapReader net(top.child("network"), "network", name);
   NetworkConfig& n = c.network;
@@ -182,6 +213,8 @@ TrainConfig TrainConfig::parse(const std::string& yaml, const std::string& name)
   c.validate();
   return c;
 }
+
+}  // namespace
 
 void TrainConfig::validate() const {
   const std::string& f = path.empty() ? std::string("training config") : path;

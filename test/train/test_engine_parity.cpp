@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <utility>
 
 #include "../common/temp_dir.h"
 #include "hood_cloth/model/engine.h"
@@ -46,13 +47,13 @@ SequenceStart evaluation_start(const TrainingData& data, int garment) {
 // The bundled garments (data/garments, through TrainingData as the other train tests load them),
 // a random network, and its model file with normalisers frozen on a first step of every garment.
 struct Fixture {
-  NetworkConfig config = parity_config();
+  NetworkConfig config;
   TrainingData data{garment_names(), config};
   PhysicsParams physics;
   HoodNetwork network{nullptr};
   ModelData model;
 
-  Fixture() {
+  explicit Fixture(NetworkConfig c = parity_config()) : config(std::move(c)) {
     torch::manual_seed(11);
     network = HoodNetwork(config);
     Normalizers norm = Normalizers::for_config(config);
@@ -196,6 +197,37 @@ TEST(EngineParity, RolloutOf100FramesMatchesLibtorchAtEveryFrame) {
       "[ parity   ] skirt (%d vertices), %d-frame rollout: max relative error "
       "accelerations %.3g, positions %.3g (%.3g m)\n",
       static_cast<int>(engine_seq.x_curr().rows()), frames, worst_a, worst_x, worst_dx);
+}
+
+// The single-level baseline (config/train/single_level.yaml: no coarse levels, every step on
+// the mesh edges) runs on the same engine code paths with nothing to pool or broadcast.
+TEST(EngineParity, SingleLevelNetworkMatchesLibtorch) {
+  NetworkConfig config = parity_config();
+  config.num_coarse_levels = 0;
+  config.schedule = "f|f|f";
+  Fixture f(config);
+  NetworkPredictor predictor(f.model);
+  InferenceEngine engine(f.model);
+  std::vector<std::unique_ptr<Sequence>> seqs;
+  std::vector<GarmentStepInput> inputs;
+  for (size_t g = 0; g < f.data.garments().size(); ++g) {
+    std::mt19937_64 rng(200 + g);
+    SequenceStart start = evaluation_start(f.data, static_cast<int>(g));
+    start.frame = 20;
+    seqs.push_back(std::make_unique<Sequence>(f.data, start, f.physics, 1.0 / 30, 1.0 / 3, rng));
+    seqs.back()->prepare_step();
+    inputs.push_back(seqs.back()->graph_input());
+  }
+  const std::vector<Points> expected = predictor.predict(inputs);
+  std::vector<Points> actual;
+  engine.predict(inputs, &actual);
+  ASSERT_EQ(actual.size(), expected.size());
+  for (size_t i = 0; i < actual.size(); ++i) {
+    EXPECT_LT(relative_error(actual[i], expected[i]), kTolerance) << inputs[i].graph->name;
+  }
+  const GraphBatch& normalised = engine.last_batch();
+  EXPECT_LT(relative_error(engine.forward(normalised), f.torch_accelerations(normalised)),
+            kTolerance);
 }
 
 }  // namespace

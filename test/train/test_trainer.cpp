@@ -69,6 +69,55 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
 }
 
+// A variant configuration names its base and changes only what differs; the shipped variants
+// are the default with another network.
+TEST(TrainConfig, BaseFileIsReadFirstAndOverridden) {
+  testing::TempDir dir;
+  dir.write("base.yaml",
+            "network: {latent_size: 48, num_coarse_levels: 1, schedule: \"f,c0|d:c0|u:f,c0\"}\n"
+            "data: {garments: [cape, skirt], noise: 0.002}\ntraining: {batch_size: 3}\n");
+  const std::string variant =
+      dir.write("variants/v.yaml",
+                "base: ../base.yaml\nnetwork: {latent_size: 24}\ndata: {garments: [towel]}\n");
+  const TrainConfig c = TrainConfig::load(variant);
+  EXPECT_EQ(c.network.latent_size, 24);       // overridden
+  EXPECT_EQ(c.network.num_coarse_levels, 1);  // from the base
+  EXPECT_EQ(c.network.schedule, "f,c0|d:c0|u:f,c0");
+  EXPECT_EQ(c.garments, (std::vector<std::string>{"towel"}));  // a list replaces the base's
+  EXPECT_DOUBLE_EQ(c.noise, 0.002);
+  EXPECT_EQ(c.batch_size, 3);
+  EXPECT_EQ(c.path, variant);
+
+  const auto error = [](const std::string& path) {
+    try {
+      TrainConfig::load(path);
+    } catch (const TrainError& e) {
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "no TrainError for " << path;
+    return std::string();
+  };
+  const std::string missing = dir.write("missing.yaml", "base: nowhere.yaml\n");
+  EXPECT_NE(error(missing).find("nowhere.yaml: cannot open"), std::string::npos) << error(missing);
+  const std::string loop = dir.write("loop.yaml", "base: loop.yaml\n");
+  EXPECT_NE(error(loop).find("'base' chain deeper than 8 files"), std::string::npos) << error(loop);
+  const std::string bad = dir.write("bad.yaml", "base: base.yaml\ntraining: {batch_size: 0}\n");
+  EXPECT_NE(error(bad).find("batch_size must be >= 1"), std::string::npos) << error(bad);
+
+  for (const char* name : {"small", "single_level"}) {
+    const TrainConfig shipped =
+        TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/" + name + ".yaml");
+    TrainConfig same =
+        TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml");
+    same.network = shipped.network;
+    same.path = shipped.path;
+    EXPECT_EQ(shipped.to_yaml(), same.to_yaml()) << name << ": only the network differs";
+    EXPECT_NE(shipped.network.to_json(),
+              TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml")
+                  .network.to_json());
+  }
+}
+
 TEST(TrainConfig, CurriculumAndRamps) {
   RolloutSchedule r;
   EXPECT_EQ(r.steps_at(0), 1);

@@ -104,7 +104,9 @@ struct TrainConfig {
   EvalConfig eval;
 
   /// Reads and validates a YAML file. Missing keys keep their defaults; unknown keys are
-  /// errors (they are usually typos). Throws TrainError naming the file and the key.
+  /// errors (they are usually typos). A top-level `base: FILE` (relative to the file's folder)
+  /// reads that configuration first and this file's keys go over it. Throws TrainError naming
+  /// the file and the key (also for a missing base or a chain of more than 8 bases).
   static TrainConfig load(const std::string& path);
   /// As load(), from YAML text; `name` is used in messages.
   static TrainConfig parse(const std::string& yaml, const std::string& name);
