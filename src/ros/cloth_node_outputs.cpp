@@ -142,6 +142,7 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
       }
     } else {
       status.add(name_g + ": Newton iterations", r.newton.iterations);
+      status.add(name_g + ": contacts added by the refresh (last step)", r.newton.contacts_added);
       status.add(name_g + ": converged",
                  state.frame > 0 ? (r.newton.converged ? "yes" : "no") : "no step yet");
     }

@@ -706,7 +706,8 @@ TEST(ClothNode, PublishesDiagnostics) {
     std::map<std::string, std::string> values;
     for (const auto& kv : s.values) values[kv.key] = kv.value;
     for (const char* key : {"state", "step time mean [ms]", "towel: energy [J]",
-                            "towel: vertices inside the body [%]", "flag: Newton iterations"}) {
+                            "towel: vertices inside the body [%]", "flag: Newton iterations",
+                            "flag: contacts added by the refresh (last step)"}) {
       EXPECT_TRUE(values.count(key)) << "diagnostics lack '" << key << "'";
     }
   }
