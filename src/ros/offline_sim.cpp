@@ -149,9 +149,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
         }
       }
       steps_csv << fmt::format(
-          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},{}"
-          ","
-          "{}\n",
+          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},"
+          "{},{}\n",
           state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
           residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
