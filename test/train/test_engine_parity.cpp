@@ -114,22 +114,31 @@ double relative_error(const Points& a, const Points& b) {
   return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-30);
 }
 
+// Every garment of the fixture at frame 20 of the first training motion, prepared for a step
+// (sequence g's noise seeded by seed + g); `inputs` point into the sequences.
+struct Frame20 {
+  std::vector<std::unique_ptr<Sequence>> seqs;
+  std::vector<GarmentStepInput> inputs;
+  Frame20(Fixture& f, unsigned seed) {
+    for (size_t g = 0; g < f.data.garments().size(); ++g) {
+      std::mt19937_64 rng(seed + g);
+      SequenceStart start = evaluation_start(f.data, static_cast<int>(g));
+      start.frame = 20;
+      seqs.push_back(std::make_unique<Sequence>(f.data, start, f.physics, 1.0 / 30, 1.0 / 3, rng));
+      seqs.back()->prepare_step();
+      inputs.push_back(seqs.back()->graph_input());
+    }
+  }
+};
+
 TEST(EngineParity, OneStepOnEveryBundledGarmentMatchesLibtorch) {
   Fixture& f = Fixture::get();
   NetworkPredictor predictor(f.model);
   EngineOptions options;
   options.threads = 2;
   InferenceEngine engine(f.model, options);
-  std::vector<std::unique_ptr<Sequence>> seqs;
-  std::vector<GarmentStepInput> inputs;
-  for (size_t g = 0; g < f.data.garments().size(); ++g) {
-    std::mt19937_64 rng(100 + g);
-    SequenceStart start = evaluation_start(f.data, static_cast<int>(g));
-    start.frame = 20;
-    seqs.push_back(std::make_unique<Sequence>(f.data, start, f.physics, 1.0 / 30, 1.0 / 3, rng));
-    seqs.back()->prepare_step();
-    inputs.push_back(seqs.back()->graph_input());
-  }
+  const Frame20 at(f, 100);
+  const std::vector<GarmentStepInput>& inputs = at.inputs;
   double worst_a = 0, worst_x = 0;
   // Each garment alone, then all four as one batch.
   std::vector<std::vector<GarmentStepInput>> batches;
@@ -208,16 +217,8 @@ TEST(EngineParity, SingleLevelNetworkMatchesLibtorch) {
   Fixture f(config);
   NetworkPredictor predictor(f.model);
   InferenceEngine engine(f.model);
-  std::vector<std::unique_ptr<Sequence>> seqs;
-  std::vector<GarmentStepInput> inputs;
-  for (size_t g = 0; g < f.data.garments().size(); ++g) {
-    std::mt19937_64 rng(200 + g);
-    SequenceStart start = evaluation_start(f.data, static_cast<int>(g));
-    start.frame = 20;
-    seqs.push_back(std::make_unique<Sequence>(f.data, start, f.physics, 1.0 / 30, 1.0 / 3, rng));
-    seqs.back()->prepare_step();
-    inputs.push_back(seqs.back()->graph_input());
-  }
+  const Frame20 at(f, 200);
+  const std::vector<GarmentStepInput>& inputs = at.inputs;
   const std::vector<Points> expected = predictor.predict(inputs);
   std::vector<Points> actual;
   engine.predict(inputs, &actual);
