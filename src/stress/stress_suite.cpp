@@ -274,7 +274,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
         r.first_nan_frame = k;
         r.nan_frames = total - k + 1;
         r.guard_frames += total - k + 1;
-        r.energy_end = r.energy_drift = r.drift_mm = kNaN;
+        r.energy_end = r.energy_drift = r.drift_mm = r.end_speed = kNaN;
         if (t.pending) ++r.unrecovered_events;
         t.pending = false;
         continue;
@@ -308,6 +308,9 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
       if (k == settle || k == total) {
         const double e = mechanical_energy(*t.energy, state.x_prev[g], state.x_curr[g], dt);
         (k == settle ? r.energy_start : r.energy_end) = e;
+      }
+      if (k == total) {
+        r.end_speed = (state.x_curr[g] - state.x_prev[g]).rowwise().norm().maxCoeff() / dt;
       }
     }
     if (all_dead) break;
@@ -359,6 +362,7 @@ std::string result_line(const StressResult& r) {
   j["energy_end_j"] = number(r.energy_end);
   j["energy_drift_j"] = number(r.energy_drift);
   j["energy_drift_mm"] = number(r.drift_mm);
+  j["end_speed_m_s"] = number(r.end_speed);
   j["events"] = r.events;
   j["max_recover_frames"] = r.max_recover_frames;
   j["unrecovered_events"] = r.unrecovered_events;
@@ -392,6 +396,7 @@ StressResult parse_result_line(const std::string& line) {
     r.energy_end = number_of(j, "energy_end_j");
     r.energy_drift = number_of(j, "energy_drift_j");
     r.drift_mm = number_of(j, "energy_drift_mm");
+    r.end_speed = j.contains("end_speed_m_s") ? number_of(j, "end_speed_m_s") : kNaN;
     r.events = j.at("events").get<int>();
     r.max_recover_frames = j.at("max_recover_frames").get<int>();
     r.unrecovered_events = j.at("unrecovered_events").get<int>();
@@ -417,17 +422,17 @@ std::string stress_csv(const std::vector<StressResult>& results) {
   std::string s =
       "scene,motion,garment,vertices,condition,solver,dt,speed,motion_frames,steps,nan_frames,"
       "first_nan_frame,guard_frames,max_edge_strain,max_edge_stretch,max_penetration_mm,"
-      "energy_start_j,energy_end_j,energy_drift_j,energy_drift_mm,events,max_recover_frames,"
-      "unrecovered_events,median_ms,seconds\n";
+      "energy_start_j,energy_end_j,energy_drift_j,energy_drift_mm,end_speed_m_s,events,"
+      "max_recover_frames,unrecovered_events,median_ms,seconds\n";
   const auto g = [](double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; };
   for (const StressResult& r : results) {
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                     r.scene, r.motion, r.garment, r.vertices, r.condition, r.solver, g(r.dt),
-                     g(r.speed), r.motion_frames, r.steps, r.nan_frames, r.first_nan_frame,
-                     r.guard_frames, g(r.max_edge_strain), g(r.max_edge_stretch),
-                     g(1e3 * r.max_penetration), g(r.energy_start), g(r.energy_end),
-                     g(r.energy_drift), g(r.drift_mm), r.events, r.max_recover_frames,
-                     r.unrecovered_events, g(r.median_ms), g(r.seconds));
+    s += fmt::format(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.scene,
+        r.motion, r.garment, r.vertices, r.condition, r.solver, g(r.dt), g(r.speed),
+        r.motion_frames, r.steps, r.nan_frames, r.first_nan_frame, r.guard_frames,
+        g(r.max_edge_strain), g(r.max_edge_stretch), g(1e3 * r.max_penetration), g(r.energy_start),
+        g(r.energy_end), g(r.energy_drift), g(r.drift_mm), g(r.end_speed), r.events,
+        r.max_recover_frames, r.unrecovered_events, g(r.median_ms), g(r.seconds));
   }
   return s;
 }

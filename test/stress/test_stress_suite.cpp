@@ -10,6 +10,8 @@
 #include <limits>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "../common/grid_mesh.h"
 #include "../common/random_model.h"
 #include "../common/temp_dir.h"
@@ -77,9 +79,11 @@ struct SuiteScene {
   }
 };
 
+// Settles of 2 s (the full suite's): after the last teleport or jerk the cloth swings for more
+// than 1 s, and a drift measured mid-swing would be its swing's energy.
 StressOptions short_options() {
   StressOptions o;
-  o.settle_frames = 10;
+  o.settle_frames = 60;
   o.event_every = 10;
   return o;
 }
@@ -137,11 +141,17 @@ TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
     EXPECT_EQ(r.steps, r.motion_frames + 2 * o.settle_frames) << c.name;
     EXPECT_EQ(r.nan_frames, 0) << c.name;
     EXPECT_EQ(r.first_nan_frame, -1) << c.name;
-    // Settled again, the cloth holds at most the energy of 1 mm of its weight's rise more than
-    // before (implicit Euler loses energy; the pins' work on it must have been dissipated).
+    // The last settle comes to rest: no vertex faster than 5 cm/s, whose kinetic energy is that
+    // of a 0.13 mm rise (a fold held by friction may still creep at 2 cm/s).
     ASSERT_TRUE(std::isfinite(r.energy_drift)) << c.name;
-    EXPECT_LT(r.drift_mm, 1.0) << c.name;
+    EXPECT_LT(r.end_speed, 0.05) << c.name;
     if (c.teleport != 0 || c.jerk != 0) {
+      // The events whip the cloth against the box, and it may come to rest in another
+      // equilibrium, a fold held by the box's friction (which one is chaotic: a last-bit change
+      // in an earlier step picks another). Its energy is then that rest state's, at most the
+      // cloth's weight lifted to its pins (the 16 cm cloth's centre of mass hangs 8 cm below
+      // them); an energy gain of the integrator would stay far above that.
+      EXPECT_LT(r.drift_mm, 80.0) << c.name;
       // A 0.5 m teleport or a 0.25 m jerk in one step (7.5 to 15 m/s) yanks the cloth by its
       // pins and may whip it into the box (the contacts are found at the step's start): the
       // bar is that it comes back within a few frames, every time.
@@ -152,15 +162,19 @@ TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
       EXPECT_LE(r.guard_frames, r.events) << c.name;
       EXPECT_LT(r.max_edge_strain, 1.0) << c.name;
     } else {
+      // Settled again, the cloth holds at most the energy of 1 mm of its weight's rise more than
+      // before (implicit Euler loses energy; the pins' work on it must have been dissipated).
+      EXPECT_LT(r.drift_mm, 1.0) << c.name;
       EXPECT_EQ(r.events, 0) << c.name;
       EXPECT_EQ(r.max_recover_frames, -1) << c.name;
       EXPECT_EQ(r.guard_frames, 0) << c.name;
       EXPECT_LT(r.max_edge_strain, 0.2) << c.name;
       EXPECT_LT(r.max_penetration, 2e-3) << c.name;
     }
-    std::printf("%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  recover %d\n",
-                c.name.c_str(), r.motion_frames, 100 * r.max_edge_strain, 1e3 * r.max_penetration,
-                r.drift_mm, r.max_recover_frames);
+    std::printf(
+        "%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  end %.4f m/s  recover %d\n",
+        c.name.c_str(), r.motion_frames, 100 * r.max_edge_strain, 1e3 * r.max_penetration,
+        r.drift_mm, r.end_speed, r.max_recover_frames);
   }
   EXPECT_EQ(ran, 11);
 }
@@ -236,10 +250,16 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.events = 3;
   r.max_recover_frames = 4;
   r.unrecovered_events = 1;
+  r.end_speed = 0.004;
   r.median_ms = 12.5;
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
   EXPECT_TRUE(std::isnan(back.energy_drift));
+  EXPECT_DOUBLE_EQ(back.end_speed, 0.004);
+  // A results file written before end_speed was recorded still resumes, with NaN there.
+  nlohmann::json old_line = nlohmann::json::parse(result_line(r));
+  old_line.erase("end_speed_m_s");
+  EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
   EXPECT_EQ(back.first_nan_frame, 10184);
   EXPECT_THROW(parse_result_line("{\"scene\": 1}"), Error);
   EXPECT_THROW(parse_result_line("not json"), Error);

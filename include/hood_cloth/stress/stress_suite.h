@@ -86,6 +86,10 @@ struct StressResult {
   /// after the last one, both with the body at rest; drift = end - start (J) and as the rise of
   /// the garment's centre of mass that much energy would give (mm). NaN when not finite.
   double energy_start = 0, energy_end = 0, energy_drift = 0, drift_mm = 0;
+  /// Fastest garment vertex in the last step (m/s): whether the last settle came to rest, so
+  /// that a drift is a rest state's energy, not a swing's. NaN when not finite (or read from a
+  /// results file written before it was recorded).
+  double end_speed = 0;
   int events = 0;  ///< abrupt events in the motion phase
   /// Largest number of frames from an event to recovery (see StressOptions) over the events that
   /// recovered before the next event; -1 when there were none.
