@@ -152,10 +152,14 @@ NewtonSolver::NewtonSolver(NewtonSolver&&) noexcept = default;
 NewtonSolver& NewtonSolver::operator=(NewtonSolver&&) noexcept = default;
 
 NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const StepInputs& inputs,
-                                 Points& x) {
+                                 Points& x, double tolerance_floor) {
   constexpr const char* kWhere = "NewtonSolver::solve";
   const auto start = std::chrono::steady_clock::now();
   options_.validate(kWhere);
+  if (!std::isfinite(tolerance_floor) || tolerance_floor < 0.0) {
+    throw PhysicsError(fmt::format("{}: tolerance_floor must be finite and >= 0 J/m, got {}",
+                                   kWhere, tolerance_floor));
+  }
   const StepInputs& prepared = potential.inputs();
   if (!potential.prepared() || prepared.x_curr != inputs.x_curr ||
       prepared.x_prev != inputs.x_prev || prepared.dt != inputs.dt ||
@@ -188,7 +192,7 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
   double gnorm = w.grad_free.norm();
   report.initial_gradient_norm = gnorm;
   const double tolerance =
-      std::max(options_.absolute_tolerance, options_.relative_tolerance * gnorm);
+      std::max({options_.absolute_tolerance, options_.relative_tolerance * gnorm, tolerance_floor});
   // Rounding level of the energy sum: close to the optimum the decrease of a good step can fall
   // below it, and there a step that lowers |g| is accepted instead.
   EnergyTerms terms;
@@ -295,22 +299,11 @@ NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotenti
   if (bvh_next == nullptr || inputs.body.at_t == nullptr) return total;
   // A re-solve starts next to its optimum, so its own initial gradient (the new contacts' push)
   // is small: it converges to the first solve's tolerance, not to a fraction of that push.
-  const NewtonOptions first = solver.options();
-  NewtonOptions again_options = first;
-  again_options.absolute_tolerance =
-      std::max(first.absolute_tolerance, first.relative_tolerance * total.initial_gradient_norm);
-  for (int round = 0; round < first.contact_rounds; ++round) {
+  const double first_tolerance = solver.options().relative_tolerance * total.initial_gradient_norm;
+  for (int round = 0; round < solver.options().contact_rounds; ++round) {
     const int added = potential.add_contacts_at_next(x, *bvh_next);
     if (added == 0) break;
-    solver.mutable_options() = again_options;
-    NewtonReport again;
-    try {
-      again = solver.solve(potential, inputs, x);
-    } catch (...) {
-      solver.mutable_options() = first;
-      throw;
-    }
-    solver.mutable_options() = first;
+    const NewtonReport again = solver.solve(potential, inputs, x, first_tolerance);
     total.iterations += again.iterations;
     total.line_search_failures += again.line_search_failures;
     total.projected_iterations += again.projected_iterations;

@@ -19,6 +19,21 @@ namespace {
 
 Vec3 row(const Points& x, int v) { return x.row(v).transpose(); }
 
+// The point at barycentric weights w on `face` of the body surface `vertices` (m).
+Vec3 face_point(const Points& vertices, const Triangles& faces, int face, const Vec3& w) {
+  Vec3 p = Vec3::Zero();
+  for (int i = 0; i < 3; ++i) p += w[i] * row(vertices, faces(face, i));
+  return p;
+}
+
+// Signed distance of x to the plane of `face` through `point` on it (m); the plain distance to
+// `point` where the face is degenerate (no normal).
+double plane_distance(const Points& vertices, const Triangles& faces, int face, const Vec3& x,
+                      const Vec3& point) {
+  const Vec3 normal = face_normal(vertices, faces, face);
+  return normal.squaredNorm() > 0.0 ? normal.dot(x - point) : (x - point).norm();
+}
+
 // Everything the term functions read, gathered once per call.
 struct TermContext {
   const ClothModel& cloth;
@@ -408,14 +423,9 @@ void IncrementalPotential::prepare(const StepInputs& inputs) {
       k.face = near.face;
       k.barycentric = near.barycentric;
       k.point_t = near.point;
-      k.point_next = Vec3::Zero();
-      for (int i = 0; i < 3; ++i) {
-        k.point_next += near.barycentric[i] * row(*body.at_next, (*body.faces)(near.face, i));
-      }
+      k.point_next = face_point(*body.at_next, *body.faces, near.face, near.barycentric);
       k.normal_next = normal_next;
-      const Vec3 normal_t = face_normal(*body.at_t, *body.faces, near.face);
-      k.distance_t =
-          normal_t.squaredNorm() > 0.0 ? normal_t.dot(row(xt, v) - near.point) : near.distance;
+      k.distance_t = plane_distance(*body.at_t, *body.faces, near.face, row(xt, v), near.point);
       k.friction = k.distance_t <= params_.friction_radius;
       contacts_.push_back(k);
     }
@@ -452,15 +462,11 @@ int IncrementalPotential::add_contacts_at_next(const Points& x_next, const Trian
     k.vertex = v;
     k.face = near.face;
     k.barycentric = near.barycentric;
+    k.point_t = face_point(*body.at_t, *body.faces, near.face, near.barycentric);
     k.point_next = near.point;
     k.normal_next = normal_next;
-    k.point_t = Vec3::Zero();
-    for (int i = 0; i < 3; ++i) {
-      k.point_t += near.barycentric[i] * row(*body.at_t, (*body.faces)(near.face, i));
-    }
-    const Vec3 normal_t = face_normal(*body.at_t, *body.faces, near.face);
-    k.distance_t = normal_t.squaredNorm() > 0.0 ? normal_t.dot(row(*inputs_.x_curr, v) - k.point_t)
-                                                : (row(*inputs_.x_curr, v) - k.point_t).norm();
+    k.distance_t =
+        plane_distance(*body.at_t, *body.faces, near.face, row(*inputs_.x_curr, v), k.point_t);
     k.friction = false;  // friction stays with the contact found at t
     contacts_.push_back(k);
     ++added;

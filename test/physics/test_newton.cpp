@@ -338,6 +338,17 @@ TEST(Newton, ConvergesOnAHardStep) {
     EXPECT_GT(r.seconds, 0.0);
     EXPECT_EQ(x.row(99), s->x_curr.row(99));
   }
+  // A tolerance floor stops the solve once the gradient is under it, and earlier than without.
+  Points x = s->x_curr;
+  const NewtonReport full = s->solver.solve(*s->potential, in, x);
+  x = s->x_curr;
+  const double floor = 1e-2 * full.initial_gradient_norm;
+  const NewtonReport loose = s->solver.solve(*s->potential, in, x, floor);
+  EXPECT_TRUE(loose.converged);
+  EXPECT_LE(loose.gradient_norm, floor);
+  EXPECT_LT(loose.iterations, full.iterations);
+  x = s->x_curr;
+  EXPECT_EQ(s->solver.solve(*s->potential, in, x, 2 * full.initial_gradient_norm).iterations, 0);
 }
 
 TEST(Newton, RejectsBadInputs) {
@@ -361,6 +372,8 @@ TEST(Newton, RejectsBadInputs) {
   EXPECT_THROW(s->solver.solve(*s->potential, other, x), PhysicsError);
   Points short_x = x.topRows(4);
   EXPECT_THROW(s->solver.solve(*s->potential, in, short_x), PhysicsError);
+  EXPECT_THROW(s->solver.solve(*s->potential, in, x, -1.0), PhysicsError);
+  EXPECT_THROW(s->solver.solve(*s->potential, in, x, std::nan("")), PhysicsError);
   x(3, 1) = std::nan("");
   EXPECT_THROW(s->solver.solve(*s->potential, in, x), PhysicsError);
   s->solver.mutable_options().max_iterations = 0;

@@ -79,10 +79,14 @@ class NewtonSolver {
 
   /// `potential` must have been prepared with `inputs` (checked: same x_curr, x_prev, dt).
   /// `x` (N x 3, m) holds the initial guess on entry (pinned rows are overwritten by their
-  /// targets; typically x_t + (x_t - x_{t-1})) and the solution on exit. Throws PhysicsError on
-  /// an unprepared potential, mismatched inputs, a wrongly sized or non-finite `x`, or options
-  /// made invalid through mutable_options().
-  NewtonReport solve(const IncrementalPotential& potential, const StepInputs& inputs, Points& x);
+  /// targets; typically x_t + (x_t - x_{t-1})) and the solution on exit. It converges when the
+  /// free gradient's norm is at most the largest of options().absolute_tolerance,
+  /// options().relative_tolerance times its initial norm, and `tolerance_floor` (J/m: a re-solve
+  /// started next to its optimum converges to the first solve's tolerance). Throws PhysicsError
+  /// on an unprepared potential, mismatched inputs, a wrongly sized or non-finite `x`, a negative
+  /// or non-finite tolerance_floor, or options made invalid through mutable_options().
+  NewtonReport solve(const IncrementalPotential& potential, const StepInputs& inputs, Points& x,
+                     double tolerance_floor = 0.0);
   const NewtonOptions& options() const { return options_; }
   NewtonOptions& mutable_options() { return options_; }
 
