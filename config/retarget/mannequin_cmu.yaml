@@ -77,9 +77,13 @@ rest_root: {xyz: [0, 0, 0.95], rpy: [0, 0, 0]}
 # pelvis and thigh (CMU 131_02), where no cloth between them can stay outside both. Each arm is
 # turned out at the shoulder by the least angle that keeps its forearm and hand `margin` outside
 # these links, smoothed over +-`smoothing` s (hood_cloth::keep_links_clear, mocap/clearance.h).
-# Not removed: 131_01's kneel rests the right forearm on the raised right thigh for about 5
-# frames (60 mm deep; turning out by max_angle gains 4 mm, raising the arm forward as a second
-# rule 30 mm while it disturbed other frames): that real contact stays.
+# The last rule is for 131_01's kneel, where the right forearm rests on the raised right thigh
+# and with the mannequin's proportions went 57-61 mm into it for about 5 frames (turning the arm
+# out by max_angle gains 4 mm; raising it forward as a second rule gained 30 mm and disturbed
+# other frames). Un-flexing the hip by the least angle that keeps the thigh, beyond 6 cm from
+# the hip joint, `margin` below the forearm and hand separates them (up to 19 degrees in 36
+# frames of the kneel). It comes after the arm rules so that it only meets what they left (a
+# hand brushing the thigh while walking is the arm's to clear); 131_02 has no frame for it.
 clearance:
   margin: 0.01      # m
   smoothing: 0.25   # s
@@ -93,3 +97,5 @@ clearance:
        ignore_within: 0.10, margin: 0.015}
     - {joint: right_shoulder_abduction, links: [right_upper_arm], obstacles: [chest, abdomen],
        ignore_within: 0.10, margin: 0.015}
+    - {joint: right_hip_flexion, direction: -1, links: [right_thigh],
+       obstacles: [right_forearm, right_hand], ignore_within: 0.06}

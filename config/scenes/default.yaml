@@ -11,7 +11,7 @@ body:
 garments:
   - file: package://hood_cloth/data/garments/skirt.yaml
 solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
-# (contact_rounds: 2 is the default: a step whose solution is inside a body face the cloth was
+# (contact_rounds: 6 is the default: a step whose solution is inside a body face the cloth was
 # not held against, as where a shin swings up into a hem within one step, is solved again with
 # that face's contact; 0 keeps the method's contacts, the nearest body face at t)
 # The trained network instead (or hood_sim --solver network --weights MODEL):

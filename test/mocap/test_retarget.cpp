@@ -446,23 +446,43 @@ TEST(CmuClearance, RulesKeepTheArmsOutOfTheTorso) {
   motion.rate_hz = full.rate_hz / 3;
   const RetargetMap map =
       RetargetMap::from_yaml_file(mocap_test::source_file("config/retarget/mannequin_cmu.yaml"));
-  ASSERT_EQ(map.clearance.rules.size(), 4u);
-  const std::vector<ClearanceStats> stats =
-      keep_links_clear(mocap_test::mannequin_body(), map.clearance, motion);
-  ASSERT_EQ(stats.size(), 4u);
+  ASSERT_EQ(map.clearance.rules.size(), 5u);
+  const BodyModel& body = mocap_test::mannequin_body();
+  const std::vector<ClearanceStats> stats = keep_links_clear(body, map.clearance, motion);
+  ASSERT_EQ(stats.size(), 5u);
   for (size_t r = 0; r < stats.size(); ++r) {
     const ClearanceRule& rule = map.clearance.rules[r];
     const double margin = std::isnan(rule.margin) ? map.clearance.margin : rule.margin;
     EXPECT_LT(stats[r].min_clearance_before, margin) << "rule " << r;
     EXPECT_LT(stats[r].max_correction, map.clearance.max_angle + 1e-9) << "rule " << r;
     if (rule.joint == "right_shoulder_abduction" && rule.links[0] == "right_forearm") {
-      // The kneel's contact (54 mm deep here): no turn within max_angle separates it.
+      // The kneel's contact (54 mm deep here): no turn within max_angle separates it; the last
+      // rule, at the hip, does.
       EXPECT_GE(stats[r].min_clearance_after, stats[r].min_clearance_before);
       continue;
     }
     EXPECT_GT(stats[r].frames_corrected, 0) << "rule " << r;
     EXPECT_GE(stats[r].min_clearance_after, margin - 1e-3) << "rule " << r;
   }
+  EXPECT_EQ(map.clearance.rules.back().joint, "right_hip_flexion");
+  // After the hip rule the right forearm and hand are outside the right thigh in every frame
+  // (the kneel had them 54 mm inside it here, 57 mm at 30 Hz).
+  std::vector<int> body_of_motion;
+  for (const std::string& name : motion.joint_names)
+    body_of_motion.push_back(body.joint_index(name));
+  double least = 1.0;
+  for (int f = 0; f < motion.num_frames(); ++f) {
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(body.joints().size()));
+    for (size_t i = 0; i < body_of_motion.size(); ++i) {
+      if (body_of_motion[i] >= 0) {
+        q[body_of_motion[i]] =
+            motion.positions[static_cast<size_t>(f)][static_cast<Eigen::Index>(i)];
+      }
+    }
+    least = std::min(least, link_clearance(body, {"right_forearm", "right_hand"}, {"right_thigh"},
+                                           q, motion.root_poses[static_cast<size_t>(f)]));
+  }
+  EXPECT_GT(least, 0.0);
 }
 
 TEST(PosedBody, PosesByJointNameAtFramesAndTimes) {

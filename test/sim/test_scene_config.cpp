@@ -54,7 +54,7 @@ TEST(SceneConfig, ReadsEveryKeyAndResolvesPaths) {
   EXPECT_EQ(cfg.newton.max_iterations, 7);
   EXPECT_EQ(cfg.newton.contact_rounds, 1);
   // Scenes refresh contacts unless they say otherwise; the solver itself keeps the method's.
-  EXPECT_EQ(SceneConfig().newton.contact_rounds, 2);
+  EXPECT_EQ(SceneConfig().newton.contact_rounds, 6);
   EXPECT_EQ(NewtonOptions().contact_rounds, 0);
 }
 

@@ -107,12 +107,13 @@ struct SceneConfig {
   std::string frames_motion;  ///< absolute path of a bag with /tf for `frames` ("" none)
   PhysicsParams physics;
   std::string solver = "newton";  ///< "newton" (the reference) or "network"
-  /// solver.* of the Newton solver. Scenes refresh contacts (solver.contact_rounds, default 2:
+  /// solver.* of the Newton solver. Scenes refresh contacts (solver.contact_rounds, default 6:
   /// a step whose solution is inside a body face it was not held against is solved again with
-  /// that face), which the method's energy (nearest face at t) leaves out; 0 turns it off.
+  /// that face, up to 6 times; a round that adds no contact ends it), which the method's energy
+  /// (nearest face at t) leaves out; 0 turns it off.
   NewtonOptions newton = [] {
     NewtonOptions o;
-    o.contact_rounds = 2;
+    o.contact_rounds = 6;
     return o;
   }();
   NetworkSolverConfig network;  ///< solver.weights, solver.threads of the network solver
