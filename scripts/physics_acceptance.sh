@@ -39,18 +39,20 @@ done
 python3 - "${out}" <<'PY' | tee "${out}/table.txt"
 import json, pathlib, sys
 out = pathlib.Path(sys.argv[1])
-print(f"{'garment':<9} {'motion':<16} {'steps':>5} {'NaN':>4} {'pen mm':>7} {'stretch%':>8} "
+print(f"{'garment':<9} {'motion':<16} {'steps':>5} {'NaN':>4} {'pen mm':>7} {'free mm':>7} {'stretch%':>8} "
       f"{'compr%':>6} {'iters':>5} {'uncvg':>5} {'ms/step':>8}  verdict")
 for f in sorted(out.glob("*.json")):
     s = json.loads(f.read_text())
     for name, g in s["garments"].items():
         pen = 1e3 * g["max_penetration_m"]
+        # The free vertices' (pinned ones follow their frames); summaries before it have none.
+        free = f"{1e3 * g['max_free_penetration_m']:>7.2f}" if "max_free_penetration_m" in g else "      -"
         # Summaries older than the stretch/compression split only have |l/l_rest - 1|.
         stretch = 100 * g.get("max_edge_stretch", g["max_edge_strain"])
         compr = f"{100 * g['max_edge_compression']:>6.1f}" if "max_edge_compression" in g else "     -"
         ok = g["nan_steps"] == 0 and pen <= 2.0 and stretch < 20.0
         motion = pathlib.Path(s["motion"]).stem if s["motion"] else "towel_grippers"
-        print(f"{name:<9} {motion:<16} {g['steps']:>5} {g['nan_steps']:>4} {pen:>7.2f} "
+        print(f"{name:<9} {motion:<16} {g['steps']:>5} {g['nan_steps']:>4} {pen:>7.2f} {free} "
               f"{stretch:>8.1f} {compr} {g['mean_newton_iterations']:>5.1f} "
               f"{g['unconverged_steps']:>5} {g['mean_step_ms']:>8.0f}  {'meets' if ok else 'FAILS'}")
 PY

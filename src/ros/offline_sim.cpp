@@ -39,7 +39,7 @@ struct GarmentStats {
   long steps = 0, nan_steps = 0, unconverged = 0;
   long fallback_steps = 0, asleep_steps = 0;  // network steps Newton replaced; rest switch
   double iterations = 0, max_iterations = 0, seconds = 0;
-  double max_penetration = 0, worst_relative_residual = 0;
+  double max_penetration = 0, max_free_penetration = 0, worst_relative_residual = 0;
   double max_stretch = 0, max_compression = 0;  // max |l/l_rest - 1| is the larger of the two
   double energy = 0, gradient_norm = 0;         // sums over the steps that report them (J, J/m)
   long energy_steps = 0;                        // those steps (solver.report_energy)
@@ -61,6 +61,7 @@ struct GarmentStats {
     max_iterations = std::max(max_iterations, double(r.newton.iterations));
     seconds += r.newton.seconds;
     max_penetration = std::max(max_penetration, r.max_penetration);
+    max_free_penetration = std::max(max_free_penetration, r.max_free_penetration);
     max_stretch = std::max(max_stretch, r.max_edge_stretch);
     max_compression = std::max(max_compression, r.max_edge_compression);
     if (r.newton.initial_gradient_norm > 0) {
@@ -110,7 +111,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     steps_csv << "step,time_s,garment,newton_iterations,converged,relative_residual,energy_j,"
                  "max_stretch,stretch_v0,stretch_v1,max_compression,max_penetration_mm,"
                  "deepest_vertex,finite,asleep,fallback,deepest_link,stretch_link,"
-                 "stretch_link_distance_mm,contacts_added\n";
+                 "stretch_link_distance_mm,contacts_added,max_free_penetration_mm\n";
   }
   // Links are reported within 5 cm of the body (the distance the probe of the acceptance
   // run's analysis used); a body given as meshes has no link names.
@@ -150,13 +151,13 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       }
       steps_csv << fmt::format(
           "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},"
-          "{},{}\n",
+          "{},{},{:.3f}\n",
           state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
           residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
           edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
           1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback, deepest_link,
-          stretch_link, stretch_distance, r.newton.contacts_added);
+          stretch_link, stretch_distance, r.newton.contacts_added, 1e3 * r.max_free_penetration);
     }
   };
 
@@ -244,6 +245,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
            {"mean_step_ms", ms},
            {"mean_energy_j", mean_energy},
            {"max_penetration_m", s.max_penetration},
+           // the free vertices' (a pinned vertex inside the body is its pin target's doing)
+           {"max_free_penetration_m", s.max_free_penetration},
            {"max_edge_strain", std::max(s.max_stretch, s.max_compression)},
            {"max_edge_stretch", s.max_stretch},
            {"max_edge_compression", s.max_compression},

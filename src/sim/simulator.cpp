@@ -336,12 +336,14 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       report.max_edge_stretch = strain.stretch;
       report.max_edge_compression = strain.compression;
       report.stretch_edge = strain.stretch_edge;
-      const Penetration deepest =
-          has_body && report.finite
-              ? deepest_penetration(w.x_next, bvh_next_,
-                                    model_.config.physics.contact_search_radius)
-              : Penetration{report.finite ? 0.0 : kInf, -1};
+      Penetration deepest{report.finite ? 0.0 : kInf, -1}, deepest_free = deepest;
+      if (has_body && report.finite) {
+        deepest =
+            deepest_penetration(w.x_next, bvh_next_, model_.config.physics.contact_search_radius,
+                                &garment.cloth, &deepest_free);
+      }
       report.max_penetration = deepest.depth;
+      report.max_free_penetration = deepest_free.depth;
       report.deepest_vertex = deepest.vertex;
     };
     measure();
@@ -349,10 +351,10 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     report.fallback_reason = "";
     const FallbackConfig& guard = model_.config.fallback;
     if (engine_ && guard.enabled) {
-      const char* reason = !report.finite                                   ? "non-finite"
-                           : report.max_edge_strain > guard.max_edge_strain ? "edge strain"
-                           : report.max_penetration > guard.max_penetration ? "penetration"
-                                                                            : nullptr;
+      const char* reason = !report.finite                                        ? "non-finite"
+                           : report.max_edge_strain > guard.max_edge_strain      ? "edge strain"
+                           : report.max_free_penetration > guard.max_penetration ? "penetration"
+                                                                                 : nullptr;
       if (reason != nullptr) {
         // Newton's step of the same state (the potential is prepared) instead of garbage.
         report.fallback = true;
@@ -501,12 +503,15 @@ double max_penetration(const Points& x, const TriangleBVH& body_bvh, double sear
   return deepest_penetration(x, body_bvh, search_radius).depth;
 }
 
-Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh,
-                                double search_radius) {
-  Penetration deepest;
+Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius,
+                                const ClothModel* cloth, Penetration* deepest_free) {
+  Penetration deepest, free;
+  const bool want_free = cloth != nullptr && deepest_free != nullptr;
   for_each_body_distance(x, body_bvh, search_radius, [&](double d, int v) {
     if (-d > deepest.depth) deepest = {-d, v};
+    if (want_free && -d > free.depth && !cloth->is_pinned(v)) free = {-d, v};
   });
+  if (want_free) *deepest_free = free;
   return deepest;
 }
 

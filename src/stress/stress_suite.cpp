@@ -282,7 +282,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
       all_dead = false;
       const FallbackConfig& guard = base.config.fallback;
       if (rep.max_edge_strain > guard.max_edge_strain ||
-          rep.max_penetration > guard.max_penetration) {
+          rep.max_free_penetration > guard.max_penetration) {
         ++r.guard_frames;
       }
       r.max_edge_strain = std::max(r.max_edge_strain, rep.max_edge_strain);

@@ -9,6 +9,7 @@
 #include "../common/grid_mesh.h"
 #include "../common/random_model.h"
 #include "../common/temp_dir.h"
+#include "hood_cloth/body/body_model.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/sim/simulator.h"
 
@@ -121,6 +122,40 @@ TEST(NetworkFallback, InvalidBoundsFailNamingTheKey) {
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("fallback.max_edge_strain"), std::string::npos)
         << e.what();
+  }
+}
+
+TEST(NetworkFallback, APinInsideTheBodyIsReportedApartFromTheFreeVertices) {
+  // A 6 x 6 cloth (2 cm spacing, z = 0) pinned at vertex 0, which a static box body holds 10 mm
+  // inside its corner: no solver can move a pinned vertex, so the guard's bound is on the free
+  // vertices' penetration, reported beside the deepest vertex's.
+  testing::TempDir dir;
+  save_mesh(testing::grid_mesh(6, 6, 0.02), dir.file("cloth.obj"));
+  TriMesh box = make_box(Vec3(0.12, 0.12, 0.12));
+  box.vertices.col(0).array() -= 0.05;
+  box.vertices.col(1).array() -= 0.05;
+  save_mesh(box, dir.file("box_0.obj"));
+  save_mesh(box, dir.file("box_1.obj"));
+  const std::string scene =
+      dir.write("scene.yaml",
+                "body: {type: mesh_sequence, mesh_pattern: box_%d.obj, mesh_fps: 1}\n"
+                "frames:\n  - {name: hand}\n"
+                "garments:\n"
+                "  - name: cloth\n    mesh: cloth.obj\n"
+                "    pins: [{name: corner, frame: hand, vertices: [0]}]\n"
+                "solver: {type: newton}\n");
+  const SceneModel model = SceneModel::build(SceneConfig::load(scene));
+  Simulator sim(model);
+  SceneState state;
+  sim.reset(state);
+  for (int k = 1; k <= 3; ++k) {
+    BodyFrame f = rest_frame(model);
+    f.time = k * model.config.dt;
+    sim.step(state, f);
+    const GarmentStepReport& r = state.last_reports[0];
+    EXPECT_EQ(r.deepest_vertex, 0) << "step " << k;
+    EXPECT_NEAR(r.max_penetration, 0.01, 1e-9) << "step " << k;
+    EXPECT_LT(r.max_free_penetration, 2e-3) << "step " << k;
   }
 }
 

@@ -64,6 +64,22 @@ TEST(Measures, DeepestPenetrationNamesTheVertex) {
   const Penetration none = deepest_penetration(x.topRows(1), bvh, 1.0);
   EXPECT_EQ(none.depth, 0.0);
   EXPECT_EQ(none.vertex, -1);
+
+  // Over the free vertices only: with vertex 2 pinned, vertex 1 is the deepest a solver moves.
+  TriMesh cloth_mesh;
+  cloth_mesh.vertices = x;
+  cloth_mesh.faces.resize(1, 3);
+  cloth_mesh.faces << 0, 1, 2;
+  const ClothModel pinned_2 = ClothModel::build(cloth_mesh, Material{}, {2}, "triangle");
+  Penetration free;
+  const Penetration all = deepest_penetration(x, bvh, 1.0, &pinned_2, &free);
+  EXPECT_EQ(all.vertex, 2);
+  EXPECT_EQ(free.vertex, 1);
+  EXPECT_NEAR(free.depth, 0.05, 1e-12);
+  const ClothModel pinned_1_2 = ClothModel::build(cloth_mesh, Material{}, {1, 2}, "triangle");
+  deepest_penetration(x, bvh, 1.0, &pinned_1_2, &free);
+  EXPECT_EQ(free.vertex, -1);
+  EXPECT_EQ(free.depth, 0.0);
 }
 
 TEST(Measures, NearestBodyLinkNamesTheLinkAndTheSignedDistance) {

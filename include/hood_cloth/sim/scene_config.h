@@ -93,7 +93,7 @@ struct RestConfig {
 struct FallbackConfig {
   bool enabled = true;
   double max_edge_strain = 1.0;   ///< max |l / l_rest - 1| over mesh edges (1: twice the length)
-  double max_penetration = 0.02;  ///< m, deepest garment vertex inside the body
+  double max_penetration = 0.02;  ///< m, deepest free garment vertex inside the body
 };
 
 struct SceneConfig {

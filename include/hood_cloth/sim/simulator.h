@@ -97,7 +97,10 @@ struct GarmentStepReport {
   NewtonReport newton;
   bool energy_reported = true;  ///< newton.energy and newton.gradient_norm hold this step's values
   double max_penetration = 0;   ///< m, deepest garment vertex inside the body (>= 0)
-  double max_edge_strain = 0;   ///< max |l/l_rest - 1| over mesh edges
+  /// m, the same over the free vertices: what a solver can change (the fallback guard's bound
+  /// is on it); above max_penetration's only where a pin's target is inside the body.
+  double max_free_penetration = 0;
+  double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
   double max_edge_stretch = 0, max_edge_compression = 0;
@@ -218,7 +221,11 @@ struct Penetration {
   double depth = 0;
   int vertex = -1;
 };
-Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
+/// With `cloth` and `deepest_free` given, *deepest_free gets the same over the cloth's free
+/// vertices only (a pinned vertex follows its frame, and no solver can move it out of the body).
+Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius,
+                                const ClothModel* cloth = nullptr,
+                                Penetration* deepest_free = nullptr);
 /// The body surface nearest to a point, for reports: the nearest body face within
 /// `search_radius` (m; -1 when none is that near), the signed distance (m) to it along its
 /// normal (negative inside; 0 when none), and its link, an index into body->link_names() (a face
