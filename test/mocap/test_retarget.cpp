@@ -467,20 +467,11 @@ TEST(CmuClearance, RulesKeepTheArmsOutOfTheTorso) {
   EXPECT_EQ(map.clearance.rules.back().joint, "right_hip_flexion");
   // After the hip rule the right forearm and hand are outside the right thigh in every frame
   // (the kneel had them 54 mm inside it here, 57 mm at 30 Hz).
-  std::vector<int> body_of_motion;
-  for (const std::string& name : motion.joint_names)
-    body_of_motion.push_back(body.joint_index(name));
   double least = 1.0;
   for (int f = 0; f < motion.num_frames(); ++f) {
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(body.joints().size()));
-    for (size_t i = 0; i < body_of_motion.size(); ++i) {
-      if (body_of_motion[i] >= 0) {
-        q[body_of_motion[i]] =
-            motion.positions[static_cast<size_t>(f)][static_cast<Eigen::Index>(i)];
-      }
-    }
     least = std::min(least, link_clearance(body, {"right_forearm", "right_hand"}, {"right_thigh"},
-                                           q, motion.root_poses[static_cast<size_t>(f)]));
+                                           body_positions(body, motion, f),
+                                           motion.root_poses[static_cast<size_t>(f)]));
   }
   EXPECT_GT(least, 0.0);
 }
