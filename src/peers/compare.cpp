@@ -206,23 +206,29 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       continue;
     }
     if (method == "network") {
-      // The project's network through the same Simulator (its fallback guard as configured).
-      if (options.network_model == nullptr) {
+      // The project's networks through the same Simulator (each one's fallback guard as
+      // configured).
+      if (options.networks.empty()) {
         r.applicable = false;
         r.note = "no network model given";
         c.methods.push_back(r);
         continue;
       }
-      const SceneModel& net = *options.network_model;
-      SceneState state;
-      roll_out(net, r, nullptr, state);
-      r.note = fmt::format(
-          "hood_cloth network {} on the InferenceEngine ({} thread(s)), fallback guard {}: {} "
-          "of {} steps replaced by Newton's",
-          net.config.network.weights, net.config.network.threads,
-          net.config.fallback.enabled ? "on" : "off", state.fallback_steps[g], n);
-      say(fmt::format("{}: network: {}", c.garment, r.note));
-      c.methods.push_back(r);
+      for (const NetworkRun& run : options.networks) {
+        if (run.model == nullptr)
+          throw Error("compare_case: network '" + run.label + "' has no scene");
+        MethodResult rn = fresh(run.label.empty() ? "network" : "network:" + run.label);
+        const SceneModel& net = *run.model;
+        SceneState state;
+        roll_out(net, rn, nullptr, state);
+        rn.note = fmt::format(
+            "hood_cloth network {} on the InferenceEngine ({} thread(s)), fallback guard {}: {} "
+            "of {} steps replaced by Newton's",
+            net.config.network.weights, net.config.network.threads,
+            net.config.fallback.enabled ? "on" : "off", state.fallback_steps[g], n);
+        say(fmt::format("{}: {}: {}", c.garment, rn.method, rn.note));
+        c.methods.push_back(rn);
+      }
       continue;
     }
     std::unique_ptr<Peer> peer;
@@ -390,6 +396,35 @@ std::vector<PlotPanel> compare_plot(const std::vector<CaseResult>& cases) {
   return panels;
 }
 
+std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entries) {
+  std::vector<NetworkWeights> out;
+  for (const std::string& e : entries) {
+    NetworkWeights w;
+    const size_t eq = e.find('=');
+    if (eq == std::string::npos) {
+      w.path = e;
+      w.label = std::filesystem::path(e).parent_path().filename().string();
+    } else {
+      w.label = e.substr(0, eq);
+      w.path = e.substr(eq + 1);
+    }
+    if (w.path.empty()) throw Error(fmt::format("hood_peers --weights '{}': no model path", e));
+    if (w.label.empty() && entries.size() > 1) {
+      throw Error(fmt::format("hood_peers --weights '{}': no label (give LABEL=PATH)", e));
+    }
+    for (const NetworkWeights& o : out) {
+      if (o.label == w.label) {
+        throw Error(fmt::format(
+            "hood_peers --weights: two models labelled '{}' ({} and {}); give LABEL=PATH", w.label,
+            o.path, w.path));
+      }
+    }
+    out.push_back(std::move(w));
+  }
+  if (out.size() == 1) out[0].label.clear();
+  return out;
+}
+
 int run_peers_command(const PeersCommandOptions& options) {
   if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
   CompareOptions co;
@@ -400,6 +435,7 @@ int run_peers_command(const PeersCommandOptions& options) {
   co.mujoco.solver = options.mujoco_solver;
   co.dump_dir = options.dump_dir;
   co.log = &std::cerr;
+  const std::vector<NetworkWeights> weights = network_weights(options.weights);
   std::vector<CaseResult> results;
   for (const std::string& spec : options.cases) {
     const auto [scene_path, motion] = parse_scene_case(spec);
@@ -407,15 +443,18 @@ int run_peers_command(const PeersCommandOptions& options) {
     config.solver = "newton";
     config.rest.enabled = false;  // the reference steps every frame
     const SceneModel model = SceneModel::build(config);
-    std::unique_ptr<SceneModel> network;
+    std::vector<std::unique_ptr<SceneModel>> networks;
+    co.networks.clear();
     if (std::find(options.methods.begin(), options.methods.end(), "network") !=
         options.methods.end()) {
-      SceneConfig net = config;
-      override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
-                      "hood_peers --weights");
-      network = std::make_unique<SceneModel>(SceneModel::build(net));
+      for (const NetworkWeights& w : weights) {
+        SceneConfig net = config;
+        override_solver(net, "network", w.path, std::filesystem::current_path().string(),
+                        "hood_peers --weights");
+        networks.push_back(std::make_unique<SceneModel>(SceneModel::build(net)));
+        co.networks.push_back({w.label, networks.back().get()});
+      }
     }
-    co.network_model = network.get();
     SceneMotion inputs(model, motion);
     const int available = inputs.motion().num_frames();
     const int n = std::min(options.frames, std::max(1, available - 1));

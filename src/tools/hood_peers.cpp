@@ -23,7 +23,10 @@ int main(int argc, char** argv) {
                  "newton, newtonK (K iterations per step), network, bullet, mujoco")
       ->delimiter(',')
       ->capture_default_str();
-  app.add_option("--weights", o.weights, "the network's model (.safetensors)")
+  app.add_option("--weights", o.weights,
+                 "the network's models (.safetensors), each PATH or LABEL=PATH; with several, "
+                 "method network runs each as network:LABEL (LABEL: the file's folder name)")
+      ->delimiter(',')
       ->capture_default_str();
   app.add_option("-o,--output", o.output, "write OUTPUT.json, .csv, .txt and .png");
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");

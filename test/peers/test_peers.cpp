@@ -283,5 +283,52 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
   EXPECT_THROW(compare_case(model, 0, frames, o), Error);
 }
 
+TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
+  // Two of the committed models on the towel for 2 frames: one method each, labelled.
+  const std::vector<NetworkWeights> w =
+      network_weights({HOOD_SOURCE_DIR "/models/default/model.safetensors",
+                       "tiny=" HOOD_SOURCE_DIR "/models/small/model.safetensors"});
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0].label, "default");
+  EXPECT_EQ(w[1].label, "tiny");
+  EXPECT_EQ(w[1].path, HOOD_SOURCE_DIR "/models/small/model.safetensors");
+  const SceneConfig config = SceneConfig::load(HOOD_SOURCE_DIR "/config/scenes/towel.yaml");
+  const SceneModel model = SceneModel::build(config);
+  std::vector<std::unique_ptr<SceneModel>> nets;
+  CompareOptions o;
+  o.frames = 2;
+  o.compare_frames = {1};
+  o.methods = {"newton", "network"};
+  for (const NetworkWeights& n : w) {
+    SceneConfig c = config;
+    override_solver(c, "network", n.path, HOOD_SOURCE_DIR, "test");
+    nets.push_back(std::make_unique<SceneModel>(SceneModel::build(c)));
+    o.networks.push_back({n.label, nets.back().get()});
+  }
+  const CaseResult c = compare_case(model, 0, std::vector<BodyFrame>(3, rest_frame(model)), o);
+  ASSERT_EQ(c.methods.size(), 3u);
+  EXPECT_EQ(c.methods[1].method, "network:default");
+  EXPECT_EQ(c.methods[2].method, "network:tiny");
+  for (size_t i = 1; i < 3; ++i) {
+    EXPECT_EQ(c.methods[i].frames, 2);
+    EXPECT_NE(c.methods[i].note.find(w[i - 1].path), std::string::npos) << c.methods[i].note;
+    EXPECT_GT(c.methods[i].rms_mm.back(), 0.0);  // a network step is not Newton's
+  }
+  // The two models differ, so do their rollouts.
+  EXPECT_NE(c.methods[1].rms_mm.back(), c.methods[2].rms_mm.back());
+
+  // One model keeps the method name of earlier results; bad entries name the entry.
+  EXPECT_EQ(network_weights({"models/small/model.safetensors"})[0].label, "");
+  EXPECT_EQ(network_weights({"model.safetensors"})[0].path, "model.safetensors");
+  EXPECT_THROW(network_weights({"model.safetensors", "models/a/model.safetensors"}), Error);
+  EXPECT_THROW(network_weights({"x="}), Error);
+  try {
+    network_weights({"models/a/m.safetensors", "other/a/m.safetensors"});
+    FAIL() << "no error for two labels 'a'";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'a'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hood_cloth::peers

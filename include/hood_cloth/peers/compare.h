@@ -13,12 +13,19 @@
 
 namespace hood_cloth::peers {
 
+/// One network model for the method "network" of compare_case().
+struct NetworkRun {
+  std::string label;                  ///< the method is "network:LABEL" ("network" when empty)
+  const SceneModel* model = nullptr;  ///< the scene with the network solver; not owned
+};
+
 struct CompareOptions {
   int frames = 90;                             ///< steps (body frames) per method
   std::vector<int> compare_frames{1, 10, 30};  ///< RMS to Newton after these frames (and the end)
   std::vector<std::string> methods{"newton", "network", "bullet", "mujoco"};
-  /// The same scene with the network solver, for the method "network" (null: not applicable).
-  const SceneModel* network_model = nullptr;
+  /// The same scene with the network solver, one per model, for the method "network": each runs
+  /// as method "network:LABEL" (or "network" where the label is empty). None: not applicable.
+  std::vector<NetworkRun> networks;
   BulletOptions bullet;
   MujocoOptions mujoco;
   std::ostream* log = nullptr;  ///< progress, when given
@@ -82,8 +89,9 @@ struct PeersCommandOptions {
   int frames = 90;
   std::vector<std::string> methods{"newton",  "newton1", "newton2", "newton3",
                                    "newton5", "network", "bullet",  "mujoco"};
-  /// The network's model for "network" (path or package://; the scene's solver keys otherwise).
-  std::string weights = "package://hood_cloth/models/default/model.safetensors";
+  /// The network's models for "network", each "PATH" or "LABEL=PATH" (path or package://; the
+  /// scene's solver keys otherwise). See network_weights().
+  std::vector<std::string> weights{"package://hood_cloth/models/default/model.safetensors"};
   std::string output;   ///< prefix: writes OUTPUT.json, .csv, .txt and .png (the plot) ("" = none)
   std::string command;  ///< recorded in the JSON
   std::string machine;  ///< recorded in the JSON
@@ -92,6 +100,16 @@ struct PeersCommandOptions {
   std::string mujoco_solver = "CG";
   std::string dump_dir;  ///< each case's and method's last frame as OBJ ("" = none)
 };
+/// A --weights entry: "LABEL=PATH", or "PATH", whose label is then the model file's folder name
+/// (models/small/model.safetensors: "small").
+struct NetworkWeights {
+  std::string label, path;
+};
+/// Parses the --weights entries. One entry keeps the label empty (the method stays "network", as
+/// in results written before several models could be given). Throws Error on an empty path or
+/// label, or two entries with the same label.
+std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entries);
+
 /// Runs the cases, prints the table, writes the files. Returns 0. Throws Error on bad input.
 int run_peers_command(const PeersCommandOptions& options);
 
