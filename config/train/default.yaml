@@ -66,6 +66,10 @@ data:
   # step holds the body static, frames get independent noise and longer rollouts always settle
   # (models/default was trained so up to iteration 4073; see its README).
   moving_starts: true
+  # The share of moving starts that release the garment at rest (zero velocity, the body
+  # moving), as the node and hood_eval start. 0.5 did not help a one-garment probe
+  # (bench/results/training_probes/README.md).
+  rest_start_probability: 0.0
   skinning_neighbors: 8         # start states: linear blend skinning onto the posed mannequin,
   skinning_smoothing: 150       # weights smoothed over the garment (training_data.h)
 

@@ -340,17 +340,19 @@ std::string compare_table(const std::vector<CaseResult>& cases) {
   for (const CaseResult& c : cases) {
     s += fmt::format("{} ({} vertices, {} frames of {:.4g} s, motion {}{})\n", c.name, c.vertices,
                      c.frames, c.dt, c.motion, c.has_body ? "" : ", no body");
-    std::string head = fmt::format("  {:<8} {:>9}", "method", "ms/frame");
+    size_t width = 8;  // the method column fits the longest name ("network:single_level")
+    for (const MethodResult& r : c.methods) width = std::max(width, r.method.size());
+    std::string head = fmt::format("  {:<{}} {:>9}", "method", width, "ms/frame");
     for (const int f : c.compare_frames) head += fmt::format(" {:>9}", fmt::format("rms@{}", f));
     head += fmt::format(" {:>9} {:>8} {:>8} {:>7} {:>4}\n", fmt::format("rms@{}", c.frames),
                         "strain", "pen mm", "inside", "NaN");
     s += head;
     for (const MethodResult& r : c.methods) {
       if (!r.applicable) {
-        s += fmt::format("  {:<8} not applicable\n", r.method);
+        s += fmt::format("  {:<{}} not applicable\n", r.method, width);
         continue;
       }
-      std::string line = fmt::format("  {:<8} {:>9}", r.method, fixed(r.median_ms, 1));
+      std::string line = fmt::format("  {:<{}} {:>9}", r.method, width, fixed(r.median_ms, 1));
       for (size_t i = 0; i < c.compare_frames.size(); ++i) {
         line += fmt::format(" {:>9}", fixed(r.rms_mm[i], 1));
       }

@@ -172,6 +172,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   data.get("settle_dt", &c.settle_dt);
   data.get("settle_probability", &c.settle_probability);
   data.get("moving_starts", &c.moving_starts);
+  data.get("rest_start_probability", &c.rest_start_probability);
   data.get("skinning_neighbors", &c.skinning_neighbors);
   data.get("skinning_smoothing", &c.skinning_smoothing);
   data.finish();
@@ -238,6 +239,11 @@ void TrainConfig::validate() const {
           fmt::format("data.settle_dt must be > 0 s, got {}", settle_dt));
   require(settle_probability >= 0 && settle_probability <= 1, f,
           fmt::format("data.settle_probability must be in [0, 1], got {}", settle_probability));
+  require(
+      rest_start_probability >= 0 && rest_start_probability <= 1, f,
+      fmt::format("data.rest_start_probability must be in [0, 1], got {}", rest_start_probability));
+  require(rest_start_probability == 0 || moving_starts, f,
+          "data.rest_start_probability needs data.moving_starts: true");
   require(skinning_neighbors >= 1, f,
           fmt::format("data.skinning_neighbors must be >= 1, got {}", skinning_neighbors));
   require(skinning_smoothing >= 0, f,
@@ -313,6 +319,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "settle_dt" << YAML::Value << settle_dt;
   out << YAML::Key << "settle_probability" << YAML::Value << settle_probability;
   out << YAML::Key << "moving_starts" << YAML::Value << moving_starts;
+  out << YAML::Key << "rest_start_probability" << YAML::Value << rest_start_probability;
   out << YAML::Key << "skinning_neighbors" << YAML::Value << skinning_neighbors;
   out << YAML::Key << "skinning_smoothing" << YAML::Value << skinning_smoothing;
   out << YAML::EndMap;

@@ -279,6 +279,8 @@ struct Trainer::Impl {
     // A moving start follows the motion from its first step, as evaluation states do.
     s.training_protocol = settle || !config.moving_starts;
     s.shared_noise = config.moving_starts;
+    s.at_rest = !s.training_protocol && config.rest_start_probability > 0 &&
+                std::uniform_real_distribution<double>(0.0, 1.0)(r) < config.rest_start_probability;
     const int length = data.sequence_length(data.garments()[s.garment], s.motion);
     const int hi = std::max(1, length - rollout - 1);
     s.frame = std::uniform_int_distribution<int>(1, hi)(r);

@@ -295,6 +295,10 @@ Sequence::Sequence(const TrainingData& data, const SequenceStart& start,
     throw TrainError(
         fmt::format("Sequence({}): a settling start needs the training protocol", garment_.name));
   }
+  if (start.at_rest && start.training_protocol) {
+    throw TrainError(
+        fmt::format("Sequence({}): a start at rest needs training_protocol false", garment_.name));
+  }
   cloth_ = std::make_unique<ClothModel>(
       ClothModel::build(garment_.rest, start.material, garment_.pinned, garment_.name));
   potential_ = std::make_unique<IncrementalPotential>(*cloth_, physics);
@@ -321,8 +325,10 @@ Sequence::Sequence(const TrainingData& data, const SequenceStart& start,
       }
     }
   }
-  x_prev_ = start.settle ? x_curr_ : skin_prev_;
-  if (!start.settle && start.shared_noise) {
+  x_prev_ = start.settle || start.at_rest ? x_curr_ : skin_prev_;
+  if (start.at_rest) {
+    // x_prev_ already carries the start's noise.
+  } else if (!start.settle && start.shared_noise) {
     x_prev_ += x_curr_ - skin_curr_;
   } else if (!start.settle && start.noise > 0) {
     for (Eigen::Index v = 0; v < x_prev_.rows(); ++v) {

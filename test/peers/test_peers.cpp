@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <sstream>
 
 #include "../common/grid_mesh.h"
 #include "hood_cloth/body/body_model.h"
@@ -316,6 +317,19 @@ TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
   }
   // The two models differ, so do their rollouts.
   EXPECT_NE(c.methods[1].rms_mm.back(), c.methods[2].rms_mm.back());
+  // The table's columns stay aligned past the longest method name: the second column (ms per
+  // frame) ends at the same place on the header and on every method's line.
+  std::istringstream table(compare_table({c}));
+  std::vector<size_t> ends;
+  for (std::string line; std::getline(table, line);) {
+    if (line.rfind("  ", 0) != 0) continue;
+    const size_t first = line.find_first_not_of(' ');
+    const size_t gap = line.find(' ', first);
+    const size_t second = line.find_first_not_of(' ', gap);
+    ends.push_back(line.find(' ', second));
+  }
+  ASSERT_EQ(ends.size(), 4u);  // header, newton, two networks
+  for (size_t e : ends) EXPECT_EQ(e, ends.front());
 
   // One model keeps the method name of earlier results; bad entries name the entry.
   EXPECT_EQ(network_weights({"models/small/model.safetensors"})[0].label, "");

@@ -66,6 +66,8 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("data: {garments: []}", "at least one garment");
   expect("evaluation: {compare_frames: [400]}", "compare_frames");
   expect("network: [1, 2]", "'network' must be a map");
+  expect("data: {rest_start_probability: 1.5}", "rest_start_probability must be in [0, 1]");
+  expect("data: {moving_starts: false, rest_start_probability: 0.5}", "needs data.moving_starts");
   EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
 }
 
@@ -104,7 +106,7 @@ TEST(TrainConfig, BaseFileIsReadFirstAndOverridden) {
   const std::string bad = dir.write("bad.yaml", "base: base.yaml\ntraining: {batch_size: 0}\n");
   EXPECT_NE(error(bad).find("batch_size must be >= 1"), std::string::npos) << error(bad);
 
-  for (const char* name : {"small", "single_level"}) {
+  for (const char* name : {"small", "single_level", "large"}) {
     const TrainConfig shipped =
         TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/" + name + ".yaml");
     TrainConfig same =
@@ -239,6 +241,43 @@ TEST(Sequence, MovingStartFollowsTheMotionWithTheSkinnedVelocity) {
   EXPECT_EQ(*in.body_prev, body39);
   EXPECT_EQ(*in.body_curr, body40);
   EXPECT_EQ(*in.body_next, body41);
+}
+
+TEST(Sequence, RestStartReleasesTheGarmentWhileTheBodyMoves) {
+  // As the node and hood_eval start: the skinned garment with zero velocity, the body moving.
+  NetworkConfig net;
+  const TrainingData data({"cape"}, net);
+  const int motion = data.motion_indices(false).front();
+  SequenceStart s;
+  s.motion = motion;
+  s.frame = 40;
+  s.settle = false;
+  s.training_protocol = false;
+  s.shared_noise = true;
+  s.at_rest = true;
+  s.noise = 0.003;
+  PhysicsParams physics;
+  std::mt19937_64 rng(5);
+  Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
+  seq.prepare_step();
+  EXPECT_EQ(seq.x_curr(), seq.x_prev());  // zero velocity, noise and all
+  std::vector<Isometry> f39, f40;
+  data.frame_poses(motion, 39, &f39);
+  data.frame_poses(motion, 40, &f40);
+  Points skin40, body39, body40;
+  data.skin(data.garments()[0], f40, &skin40);
+  EXPECT_GT((seq.x_curr() - skin40).cwiseAbs().maxCoeff(), 1e-3);  // noisy positions
+  data.pose_body(f39, &body39);
+  data.pose_body(f40, &body40);
+  const GarmentStepInput in = seq.graph_input();
+  EXPECT_EQ(*in.body_prev, body39);
+  EXPECT_EQ(*in.body_curr, body40);
+  EXPECT_GT((body40 - body39).cwiseAbs().maxCoeff(), 1e-4);  // the body moves
+
+  SequenceStart bad = s;
+  bad.training_protocol = true;
+  bad.settle = true;
+  EXPECT_THROW(Sequence(data, bad, physics, 1.0 / 30, 1.0 / 3, rng), TrainError);
 }
 
 TEST(Trainer, LossFallsOnATinyRun) {

@@ -77,6 +77,10 @@ struct TrainConfig {
   /// states move with the body; the static variant never showed the network a moving garment
   /// with a moving body before step 2.
   bool moving_starts = true;
+  /// The probability that a non-settling moving start releases the garment at rest: its
+  /// skinned pose at the start frame with zero velocity while the body moves on, as the node and
+  /// hood_eval start (at frame 0). 0: every moving start takes the skinned velocity.
+  double rest_start_probability = 0.0;
   /// Nearest body and pinned vertices voting for a garment vertex's skinning frames, and the
   /// smoothing of the weights over the garment (training_data.h SkinningOptions).
   int skinning_neighbors = 8;

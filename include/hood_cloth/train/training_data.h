@@ -135,6 +135,9 @@ struct SequenceStart {
   /// start + k to start + k + 1, from the start's velocity; settle must then be false, and a
   /// start at frame 0 begins at rest.
   bool training_protocol = true;
+  /// With training_protocol false: the garment starts at rest (x_{t-1} = x_t, its noise shared)
+  /// at any start frame, while the body keeps its motion's velocity.
+  bool at_rest = false;
 };
 
 /// One garment rolled out along one motion: the state between steps and the inputs of the next
