@@ -325,12 +325,13 @@ Sequence::Sequence(const TrainingData& data, const SequenceStart& start,
       }
     }
   }
-  x_prev_ = start.settle || start.at_rest ? x_curr_ : skin_prev_;
-  if (start.at_rest) {
-    // x_prev_ already carries the start's noise.
-  } else if (!start.settle && start.shared_noise) {
+  // A moving start takes the skinned velocity; a settling start or one at rest has none (x_prev_
+  // then carries the start's noise too).
+  const bool moving = !start.settle && !start.at_rest;
+  x_prev_ = moving ? skin_prev_ : x_curr_;
+  if (moving && start.shared_noise) {
     x_prev_ += x_curr_ - skin_curr_;
-  } else if (!start.settle && start.noise > 0) {
+  } else if (moving && start.noise > 0) {
     for (Eigen::Index v = 0; v < x_prev_.rows(); ++v) {
       for (int c = 0; c < 3; ++c) x_prev_(v, c) += start.noise * noise(rng);
     }
