@@ -203,10 +203,9 @@ TEST(Sequence, StepConventionsSettleThenStartAtRest) {
   EXPECT_THROW(Sequence(data, bad, physics, 1.0 / 30, 1.0 / 3, rng), TrainError);
 }
 
-TEST(Sequence, MovingStartFollowsTheMotionWithTheSkinnedVelocity) {
-  NetworkConfig net;
-  const TrainingData data({"cape"}, net);
-  const int motion = data.motion_indices(false).front();
+// A start at frame 40 of `motion` that follows it from the first step, with 3 mm of noise shared
+// by both frames.
+SequenceStart moving_start(int motion) {
   SequenceStart s;
   s.motion = motion;
   s.frame = 40;
@@ -214,6 +213,14 @@ TEST(Sequence, MovingStartFollowsTheMotionWithTheSkinnedVelocity) {
   s.training_protocol = false;
   s.noise = 0.003;
   s.shared_noise = true;
+  return s;
+}
+
+TEST(Sequence, MovingStartFollowsTheMotionWithTheSkinnedVelocity) {
+  NetworkConfig net;
+  const TrainingData data({"cape"}, net);
+  const int motion = data.motion_indices(false).front();
+  const SequenceStart s = moving_start(motion);
   PhysicsParams physics;
   std::mt19937_64 rng(5);
   Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
@@ -248,14 +255,8 @@ TEST(Sequence, RestStartReleasesTheGarmentWhileTheBodyMoves) {
   NetworkConfig net;
   const TrainingData data({"cape"}, net);
   const int motion = data.motion_indices(false).front();
-  SequenceStart s;
-  s.motion = motion;
-  s.frame = 40;
-  s.settle = false;
-  s.training_protocol = false;
-  s.shared_noise = true;
+  SequenceStart s = moving_start(motion);
   s.at_rest = true;
-  s.noise = 0.003;
   PhysicsParams physics;
   std::mt19937_64 rng(5);
   Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
