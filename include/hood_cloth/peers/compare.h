@@ -62,11 +62,13 @@ struct CaseResult {
 
 /// Runs every method of options.methods on garment `garment` of `model` (built with the Newton
 /// solver; "newtonK" is the same Newton stopped after K iterations per step; "network" runs
-/// options.network_model, the same scene with the network solver) over
+/// each of options.networks, the same scene with the network solver, as its own method) over
 /// `frames` (frames[0] the start: the rest frame; frames[k] the body at step k; options.frames
 /// steps, or fewer when fewer frames are given). Newton is the Simulator's step (the model's own
 /// solver settings); the peers are built with peer_scene(). A peer that cannot take the garment
-/// (PeerError) is reported as not applicable with the reason.
+/// (PeerError) is reported as not applicable with the reason. Throws Error on a bad garment index,
+/// fewer than 2 frames, a model whose solver is not Newton, an unknown method, or a network entry
+/// with no scene.
 CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
                         const CompareOptions& options);
 
