@@ -70,6 +70,13 @@ data:
   # moving), as the node and hood_eval start. 0.5 did not help a one-garment probe
   # (bench/results/training_probes/README.md).
   rest_start_probability: 0.0
+  # The share of sequences that start from a relaxed garment instead of a skinned one: a frame
+  # of one of relaxed_trajectories Newton rollouts (random garment, motion and material,
+  # released at rest at frame 0, relaxed_frames frames), built when the trainer starts. Newton
+  # only supplies start states; the loss stays the potential. 0: none (nothing is built).
+  relaxed_start_probability: 0.0
+  relaxed_trajectories: 4
+  relaxed_frames: 60
   skinning_neighbors: 8         # start states: linear blend skinning onto the posed mannequin,
   skinning_smoothing: 150       # weights smoothed over the garment (training_data.h)
 
@@ -82,6 +89,11 @@ training:
   lr_decay_rate: 0.5
   lr_decay_iterations: 2000     # HOOD: 50k of 150k
   grad_clip: 1.0
+  # energy: each sequence's loss is its incremental potential (HOOD). newton_gap: divided by
+  # E(coast) - E(one Newton iteration from coasting) (at least loss_gap_floor J), so each step
+  # counts as hood_eval's r - 1 and a garment near rest as much as a stretched one.
+  loss_scale: energy
+  loss_gap_floor: 1.0e-6
   threads: 0                    # 0: every core
   checkpoint_every: 200
   log_every: 10

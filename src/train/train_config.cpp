@@ -173,6 +173,9 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   data.get("settle_probability", &c.settle_probability);
   data.get("moving_starts", &c.moving_starts);
   data.get("rest_start_probability", &c.rest_start_probability);
+  data.get("relaxed_start_probability", &c.relaxed_start_probability);
+  data.get("relaxed_trajectories", &c.relaxed_trajectories);
+  data.get("relaxed_frames", &c.relaxed_frames);
   data.get("skinning_neighbors", &c.skinning_neighbors);
   data.get("skinning_smoothing", &c.skinning_smoothing);
   data.finish();
@@ -186,6 +189,8 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   opt.get("lr_decay_rate", &c.lr_decay_rate);
   opt.get("lr_decay_iterations", &c.lr_decay_iterations);
   opt.get("grad_clip", &c.grad_clip);
+  opt.get("loss_scale", &c.loss_scale);
+  opt.get("loss_gap_floor", &c.loss_gap_floor);
   opt.get("threads", &c.threads);
   opt.get("checkpoint_every", &c.checkpoint_every);
   opt.get("log_every", &c.log_every);
@@ -244,6 +249,13 @@ void TrainConfig::validate() const {
       fmt::format("data.rest_start_probability must be in [0, 1], got {}", rest_start_probability));
   require(rest_start_probability == 0 || moving_starts, f,
           "data.rest_start_probability needs data.moving_starts: true");
+  require(relaxed_start_probability >= 0 && relaxed_start_probability <= 1, f,
+          fmt::format("data.relaxed_start_probability must be in [0, 1], got {}",
+                      relaxed_start_probability));
+  require(relaxed_trajectories >= 1, f,
+          fmt::format("data.relaxed_trajectories must be >= 1, got {}", relaxed_trajectories));
+  require(relaxed_frames >= 2, f,
+          fmt::format("data.relaxed_frames must be >= 2, got {}", relaxed_frames));
   require(skinning_neighbors >= 1, f,
           fmt::format("data.skinning_neighbors must be >= 1, got {}", skinning_neighbors));
   require(skinning_smoothing >= 0, f,
@@ -259,6 +271,10 @@ void TrainConfig::validate() const {
   require(lr_decay_iterations >= 1, f,
           fmt::format("training.lr_decay_iterations must be >= 1, got {}", lr_decay_iterations));
   require(std::isfinite(grad_clip), f, "training.grad_clip must be finite");
+  require(loss_scale == "energy" || loss_scale == "newton_gap", f,
+          fmt::format("training.loss_scale must be energy or newton_gap, got '{}'", loss_scale));
+  require(std::isfinite(loss_gap_floor) && loss_gap_floor > 0, f,
+          fmt::format("training.loss_gap_floor must be > 0 J, got {}", loss_gap_floor));
   require(threads >= 0, f, fmt::format("training.threads must be >= 0, got {}", threads));
   require(checkpoint_every >= 1 && log_every >= 1 && plot_every >= 1, f,
           "training.checkpoint_every, log_every and plot_every must be >= 1");
@@ -320,6 +336,9 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "settle_probability" << YAML::Value << settle_probability;
   out << YAML::Key << "moving_starts" << YAML::Value << moving_starts;
   out << YAML::Key << "rest_start_probability" << YAML::Value << rest_start_probability;
+  out << YAML::Key << "relaxed_start_probability" << YAML::Value << relaxed_start_probability;
+  out << YAML::Key << "relaxed_trajectories" << YAML::Value << relaxed_trajectories;
+  out << YAML::Key << "relaxed_frames" << YAML::Value << relaxed_frames;
   out << YAML::Key << "skinning_neighbors" << YAML::Value << skinning_neighbors;
   out << YAML::Key << "skinning_smoothing" << YAML::Value << skinning_smoothing;
   out << YAML::EndMap;
@@ -332,6 +351,8 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "lr_decay_rate" << YAML::Value << lr_decay_rate;
   out << YAML::Key << "lr_decay_iterations" << YAML::Value << lr_decay_iterations;
   out << YAML::Key << "grad_clip" << YAML::Value << grad_clip;
+  out << YAML::Key << "loss_scale" << YAML::Value << loss_scale;
+  out << YAML::Key << "loss_gap_floor" << YAML::Value << loss_gap_floor;
   out << YAML::Key << "threads" << YAML::Value << threads;
   out << YAML::Key << "checkpoint_every" << YAML::Value << checkpoint_every;
   out << YAML::Key << "log_every" << YAML::Value << log_every;

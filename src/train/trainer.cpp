@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "hood_cloth/model/model_file.h"
+#include "hood_cloth/physics/newton.h"
 #include "hood_cloth/train/network.h"
 #include "hood_cloth/train/physics_loss.h"
 #include "hood_cloth/train/torch_runtime.h"
@@ -78,6 +79,14 @@ std::string duration(double seconds) {
 
 }  // namespace
 
+// A converged Newton rollout of one garment, motion and material from rest at frame 0: the
+// relaxed start states (data.relaxed_start_probability).
+struct RelaxedTrajectory {
+  int garment = 0, motion = 0;
+  Material material;
+  std::vector<Points> x;  // x[k]: the garment at frame k
+};
+
 struct Trainer::Impl {
   TrainConfig config;
   TrainOptions options;
@@ -91,6 +100,8 @@ struct Trainer::Impl {
   GraphBuilder builder;
   GraphBatch batch;
   std::mt19937_64 rng;
+  NewtonSolver gap_solver{gap_solver_options()};  // training.loss_scale: newton_gap
+  std::vector<RelaxedTrajectory> relaxed;
   std::unique_ptr<Communicator> comm;
   int rank = 0, world_size = 1, local_batch = 0;
   std::int64_t iteration = 0;
@@ -138,9 +149,59 @@ struct Trainer::Impl {
     optimizer = std::make_unique<torch::optim::Adam>(
         net->parameters(), torch::optim::AdamOptions(config.learning_rate));
     if (config.warmup_iterations == 0) norm.freeze();
+    build_relaxed_trajectories();
     if (options.resume && fs::exists(out_dir / kCheckpoint)) resume();
     comm = std::make_unique<Communicator>(options.distributed);
     if (world_size > 1) check_ranks_agree();
+  }
+
+  // The relaxed start states: Newton rollouts from a generator of their own (seeded by the
+  // config's seed), so they are the same on every rank and after a resume, and the training
+  // draws are those of a run without them.
+  void build_relaxed_trajectories() {
+    if (config.relaxed_start_probability <= 0) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    std::mt19937_64 r(config.seed ^ 0x72656c61786564ULL);
+    NewtonSolver newton;
+    for (int j = 0; j < config.relaxed_trajectories; ++j) {
+      // A build can take minutes: a stop request (Ctrl-C) ends it rather than waiting.
+      if (options.stop_requested && options.stop_requested()) {
+        throw TrainError("hood_train: stopped while building the relaxed starts");
+      }
+      const auto t_start = std::chrono::steady_clock::now();
+      RelaxedTrajectory t;
+      t.garment =
+          std::uniform_int_distribution<int>(0, static_cast<int>(data.garments().size()) - 1)(r);
+      t.motion =
+          train_motions[std::uniform_int_distribution<size_t>(0, train_motions.size() - 1)(r)];
+      t.material = sample_material(config.network.material_range, r);
+      SequenceStart s;
+      s.garment = t.garment;
+      s.motion = t.motion;
+      s.material = t.material;
+      s.settle = false;
+      s.training_protocol = false;
+      s.frame = 0;
+      Sequence seq(data, s, config.physics, config.dt, config.settle_dt, r);
+      const int frames = std::min(config.relaxed_frames,
+                                  data.sequence_length(data.garments()[t.garment], t.motion) - 1);
+      t.x.push_back(seq.x_curr());
+      for (int k = 0; k < frames; ++k) {
+        seq.prepare_step();
+        Points x = 2.0 * seq.x_curr() - seq.x_prev();
+        newton.solve(seq.potential(), seq.step_inputs(), x);
+        seq.finish_step(x);
+        t.x.push_back(seq.x_curr());
+      }
+      log(fmt::format(
+          "relaxed starts {}/{}: {} on {}, {} frames in {:.1f} s", j + 1,
+          config.relaxed_trajectories, data.garments()[t.garment].name,
+          data.motions()[t.motion].name, frames,
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()));
+      relaxed.push_back(std::move(t));
+    }
+    log(fmt::format("relaxed starts: {} Newton rollouts in {:.1f} s", relaxed.size(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
   }
 
   // Every rank must start from the same iteration and parameters (the same checkpoint).
@@ -271,6 +332,10 @@ struct Trainer::Impl {
 
   std::unique_ptr<Sequence> make_sequence(std::mt19937_64& r, int rollout, bool settle,
                                           double collision_weight) const {
+    if (!relaxed.empty() &&
+        std::uniform_real_distribution<double>(0.0, 1.0)(r) < config.relaxed_start_probability) {
+      return make_relaxed_sequence(r, rollout, collision_weight);
+    }
     SequenceStart s;
     s.garment =
         std::uniform_int_distribution<int>(0, static_cast<int>(data.garments().size()) - 1)(r);
@@ -287,6 +352,44 @@ struct Trainer::Impl {
     s.material = sample_material(config.network.material_range, r);
     s.noise = config.noise;
     auto seq = std::make_unique<Sequence>(data, s, config.physics, config.dt, config.settle_dt, r);
+    seq->mutable_potential().mutable_params().collision_weight = collision_weight;
+    return seq;
+  }
+
+  static NewtonOptions gap_solver_options() {
+    NewtonOptions o;
+    o.max_iterations = 1;
+    return o;
+  }
+
+  // The divisor of a sequence's step loss (training.loss_scale): 1, or the energy one Newton
+  // iteration from coasting gains, E(coast) - E(x_1) (J, at least loss_gap_floor).
+  double loss_divisor(Sequence& s) {
+    if (config.loss_scale != "newton_gap") return 1.0;
+    Points x = 2.0 * s.x_curr() - s.x_prev();
+    s.potential().apply_pins(x);
+    const double coast = s.potential().value(x);
+    gap_solver.solve(s.potential(), s.step_inputs(), x);
+    const double gap = coast - s.potential().value(x);
+    return std::isfinite(gap) ? std::max(gap, config.loss_gap_floor) : config.loss_gap_floor;
+  }
+
+  // A sequence from a frame of a relaxed trajectory, following the motion from there.
+  std::unique_ptr<Sequence> make_relaxed_sequence(std::mt19937_64& r, int rollout,
+                                                  double collision_weight) const {
+    const RelaxedTrajectory& t =
+        relaxed[std::uniform_int_distribution<size_t>(0, relaxed.size() - 1)(r)];
+    SequenceStart s;
+    s.garment = t.garment;
+    s.motion = t.motion;
+    s.material = t.material;
+    s.settle = false;
+    s.training_protocol = false;
+    const int length = data.sequence_length(data.garments()[s.garment], s.motion);
+    const int last = std::min(static_cast<int>(t.x.size()) - 1, length - rollout - 1);
+    s.frame = std::uniform_int_distribution<int>(1, std::max(1, last))(r);
+    auto seq = std::make_unique<Sequence>(data, s, config.physics, config.dt, config.settle_dt, r);
+    seq->set_start_state(t.x[static_cast<size_t>(s.frame) - 1], t.x[static_cast<size_t>(s.frame)]);
     seq->mutable_potential().mutable_params().collision_weight = collision_weight;
     return seq;
   }
@@ -321,7 +424,8 @@ struct Trainer::Impl {
           const int off = batch.cloth_offset[i], n = batch.cloth_offset[i + 1] - off;
           loss = loss +
                  physics_loss(cloth[i], st, seqs[i]->potential().params(), x_next.narrow(0, off, n))
-                     .total();
+                         .total() /
+                     loss_divisor(*seqs[i]);
         }
         loss = loss / static_cast<double>(seqs.size());  // the combined batch's mean, once
                                                          // averaged over the ranks

@@ -410,6 +410,25 @@ void Sequence::finish_step(const Points& x_next) {
   prepared_ = false;
 }
 
+void Sequence::set_start_state(const Points& x_prev, const Points& x_curr) {
+  if (step_ != 0 || prepared_) {
+    throw TrainError(
+        fmt::format("Sequence({}): set_start_state after the first step", garment_.name));
+  }
+  for (const Points* x : {&x_prev, &x_curr}) {
+    if (x->rows() != x_curr_.rows() || x->cols() != 3) {
+      throw TrainError(fmt::format("Sequence({}): a start state of {} x {}, expected {} x 3",
+                                   garment_.name, x->rows(), x->cols(), x_curr_.rows()));
+    }
+    if (!x->allFinite()) {
+      throw TrainError(
+          fmt::format("Sequence({}): a start state that is not finite", garment_.name));
+    }
+  }
+  x_prev_ = x_prev;
+  x_curr_ = x_curr;
+}
+
 GarmentStepInput Sequence::graph_input() const {
   GarmentStepInput in;
   in.graph = &garment_.graph;

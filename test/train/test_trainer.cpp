@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <sstream>
 
 #include "../common/temp_dir.h"
 #include "hood_cloth/assets/mannequin.h"
@@ -68,6 +70,11 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("network: [1, 2]", "'network' must be a map");
   expect("data: {rest_start_probability: 1.5}", "rest_start_probability must be in [0, 1]");
   expect("data: {moving_starts: false, rest_start_probability: 0.5}", "needs data.moving_starts");
+  expect("data: {relaxed_start_probability: -0.1}", "relaxed_start_probability must be in [0, 1]");
+  expect("data: {relaxed_trajectories: 0}", "relaxed_trajectories must be >= 1");
+  expect("data: {relaxed_frames: 1}", "relaxed_frames must be >= 2");
+  expect("training: {loss_scale: gap}", "loss_scale must be energy or newton_gap, got 'gap'");
+  expect("training: {loss_gap_floor: 0}", "loss_gap_floor must be > 0 J");
   EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
 }
 
@@ -279,6 +286,72 @@ TEST(Sequence, RestStartReleasesTheGarmentWhileTheBodyMoves) {
   bad.training_protocol = true;
   bad.settle = true;
   EXPECT_THROW(Sequence(data, bad, physics, 1.0 / 30, 1.0 / 3, rng), TrainError);
+}
+
+TEST(Sequence, StartStateCanBeReplacedBeforeTheFirstStepOnly) {
+  NetworkConfig net;
+  const TrainingData data({"cape"}, net);
+  const SequenceStart s = moving_start(data.motion_indices(false).front());
+  PhysicsParams physics;
+  std::mt19937_64 rng(5);
+  Sequence seq(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
+  const Points x_prev = seq.x_curr().array() + 0.01;
+  const Points x_curr = seq.x_curr().array() + 0.02;
+  seq.set_start_state(x_prev, x_curr);
+  seq.prepare_step();
+  EXPECT_EQ(seq.x_prev(), x_prev);
+  EXPECT_EQ(seq.x_curr(), x_curr);
+  EXPECT_EQ(*seq.graph_input().x_curr, x_curr);
+  EXPECT_THROW(seq.set_start_state(x_prev, x_curr), TrainError);  // prepared
+
+  Sequence fresh(data, s, physics, 1.0 / 30, 1.0 / 3, rng);
+  EXPECT_THROW(fresh.set_start_state(x_prev.topRows(3), x_curr), TrainError);
+  Points nan = x_curr;
+  nan(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(fresh.set_start_state(x_prev, nan), TrainError);
+}
+
+// Relaxed starts (Newton rollouts built at start-up) and the loss scaled by each step's Newton
+// gap: the loss still falls, and a resumed run rebuilds the same starts, so it reproduces an
+// uninterrupted one bit for bit.
+TEST(Trainer, RelaxedStartsAndTheNewtonGapScaleTrainAndResumeExactly) {
+  TrainConfig c = tiny_config();
+  c.relaxed_start_probability = 1.0;
+  c.relaxed_trajectories = 1;
+  c.relaxed_frames = 4;
+  c.loss_scale = "newton_gap";
+  {
+    testing::TempDir dir;
+    std::ostringstream log;
+    TrainOptions o;
+    o.output_dir = dir.path().string();
+    o.log = &log;
+    Trainer t(c, o);
+    EXPECT_NE(log.str().find("relaxed starts: 1 Newton rollouts"), std::string::npos) << log.str();
+    for (int i = 0; i < c.warmup_iterations; ++i) t.iterate();
+    const double before = t.validation_excess(6, 99);
+    const TrainResult r = t.run();
+    const double after = t.validation_excess(6, 99);
+    EXPECT_LT(after, before) << "validation excess energy " << before << " J -> " << after << " J";
+    for (const LossRow& row : r.rows) EXPECT_TRUE(std::isfinite(row.total));
+  }
+  testing::TempDir a, b;
+  c.batch_size = 1;
+  TrainOptions oa;
+  oa.output_dir = a.path().string();
+  oa.iterations = 7;
+  Trainer(c, oa).run();
+  TrainOptions ob;
+  ob.output_dir = b.path().string();
+  ob.iterations = 5;
+  Trainer(c, ob).run();
+  ob.iterations = 7;
+  Trainer(c, ob).run();
+  const ModelData ma = load_model(a.file("model.safetensors"));
+  const ModelData mb = load_model(b.file("model.safetensors"));
+  for (const auto& [name, t] : ma.parameters) {
+    EXPECT_EQ(t.bytes, mb.parameters.at(name).bytes) << name;
+  }
 }
 
 TEST(Trainer, LossFallsOnATinyRun) {

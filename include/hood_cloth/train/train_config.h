@@ -81,6 +81,17 @@ struct TrainConfig {
   /// skinned pose at the start frame with zero velocity while the body moves on, as the node and
   /// hood_eval start (at frame 0). 0: every moving start takes the skinned velocity.
   double rest_start_probability = 0.0;
+  /// The probability that a sequence starts from a relaxed state instead of a skinned one: the
+  /// garment at a frame of a Newton rollout (converged steps of the same potential, released at
+  /// rest at frame 0 as hood_eval and the node start) of relaxed_trajectories rollouts built
+  /// when the trainer starts, each of a random training garment, training motion and material,
+  /// relaxed_frames frames long. Skinned starts carry tens of mJ of stretch that the loss spends
+  /// its gradient on; a relaxed garment shows the network the small forces of cloth near
+  /// equilibrium. The loss stays the self-supervised potential: Newton only supplies where a
+  /// sequence starts. 0: none (and no rollout is built).
+  double relaxed_start_probability = 0.0;
+  int relaxed_trajectories = 4;
+  int relaxed_frames = 60;
   /// Nearest body and pinned vertices voting for a garment vertex's skinning frames, and the
   /// smoothing of the weights over the garment (training_data.h SkinningOptions).
   int skinning_neighbors = 8;
@@ -96,6 +107,15 @@ struct TrainConfig {
   double lr_decay_rate = 0.5;  ///< lr multiplied by this every lr_decay_iterations
   std::int64_t lr_decay_iterations = 50000;
   double grad_clip = 1.0;  ///< max global gradient norm (<= 0: off)
+  /// How each sequence's step loss is scaled before the batch mean:
+  /// "energy": the incremental potential as it is (HOOD), so the steps with the most energy to
+  /// lose (a stretched skinned start) dominate the gradient;
+  /// "newton_gap": divided by the step's gap E(coast) - E(x_1), with x_1 one Newton iteration
+  /// from coasting (nearly the optimum: hood_eval's newton_1 reaches r < 0.01), so each step's
+  /// loss reads as hood_eval's r - 1 plus a constant and a garment near equilibrium weighs as
+  /// much as a stretched one. Costs one sparse Cholesky per sequence and step.
+  std::string loss_scale = "energy";
+  double loss_gap_floor = 1e-6;  ///< J, the smallest gap divided by ("newton_gap")
   RolloutSchedule rollout;
   CollisionRamp collision;
   int threads = 0;  ///< torch threads; 0: every core

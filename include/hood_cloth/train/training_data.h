@@ -161,6 +161,11 @@ class Sequence {
   /// Ends the step with the garment's next positions (N x 3, m; pinned rows are set to their
   /// targets here).
   void finish_step(const Points& x_next);
+  /// Replaces the start state (before the first prepare_step()) by given garment positions at
+  /// the frame before the start and at the start (N x 3 each, m), e.g. a relaxed state from a
+  /// solver's rollout of the same garment, motion and material. Throws TrainError after the
+  /// first step, on a wrong size or on non-finite positions.
+  void set_start_state(const Points& x_prev, const Points& x_curr);
   /// The network input of the prepared step.
   GarmentStepInput graph_input() const;
   /// The skinned garment's acceleration of the prepared step (x_{t+1} - 2 x_t + x_{t-1} of the
