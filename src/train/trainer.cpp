@@ -85,6 +85,18 @@ struct RelaxedTrajectory {
   int garment = 0, motion = 0;
   Material material;
   std::vector<Points> x;  // x[k]: the garment at frame k
+
+  // A start at `frame` that follows the motion (evaluation protocol), no noise.
+  SequenceStart start(int frame) const {
+    SequenceStart s;
+    s.garment = garment;
+    s.motion = motion;
+    s.material = material;
+    s.settle = false;
+    s.training_protocol = false;
+    s.frame = frame;
+    return s;
+  }
 };
 
 struct Trainer::Impl {
@@ -175,14 +187,7 @@ struct Trainer::Impl {
       t.motion =
           train_motions[std::uniform_int_distribution<size_t>(0, train_motions.size() - 1)(r)];
       t.material = sample_material(config.network.material_range, r);
-      SequenceStart s;
-      s.garment = t.garment;
-      s.motion = t.motion;
-      s.material = t.material;
-      s.settle = false;
-      s.training_protocol = false;
-      s.frame = 0;
-      Sequence seq(data, s, config.physics, config.dt, config.settle_dt, r);
+      Sequence seq(data, t.start(0), config.physics, config.dt, config.settle_dt, r);
       const int frames = std::min(config.relaxed_frames,
                                   data.sequence_length(data.garments()[t.garment], t.motion) - 1);
       t.x.push_back(seq.x_curr());
@@ -379,17 +384,12 @@ struct Trainer::Impl {
                                                   double collision_weight) const {
     const RelaxedTrajectory& t =
         relaxed[std::uniform_int_distribution<size_t>(0, relaxed.size() - 1)(r)];
-    SequenceStart s;
-    s.garment = t.garment;
-    s.motion = t.motion;
-    s.material = t.material;
-    s.settle = false;
-    s.training_protocol = false;
-    const int length = data.sequence_length(data.garments()[s.garment], s.motion);
+    const int length = data.sequence_length(data.garments()[t.garment], t.motion);
     const int last = std::min(static_cast<int>(t.x.size()) - 1, length - rollout - 1);
-    s.frame = std::uniform_int_distribution<int>(1, std::max(1, last))(r);
-    auto seq = std::make_unique<Sequence>(data, s, config.physics, config.dt, config.settle_dt, r);
-    seq->set_start_state(t.x[static_cast<size_t>(s.frame) - 1], t.x[static_cast<size_t>(s.frame)]);
+    const int frame = std::uniform_int_distribution<int>(1, std::max(1, last))(r);
+    auto seq = std::make_unique<Sequence>(data, t.start(frame), config.physics, config.dt,
+                                          config.settle_dt, r);
+    seq->set_start_state(t.x[static_cast<size_t>(frame) - 1], t.x[static_cast<size_t>(frame)]);
     seq->mutable_potential().mutable_params().collision_weight = collision_weight;
     return seq;
   }
