@@ -367,15 +367,20 @@ struct Trainer::Impl {
     return o;
   }
 
-  // The divisor of a sequence's step loss (training.loss_scale): 1, or the energy one Newton
-  // iteration from coasting gains, E(coast) - E(x_1) (J, at least loss_gap_floor).
-  double loss_divisor(Sequence& s) {
-    if (config.loss_scale != "newton_gap") return 1.0;
+  // The coasting step x_t + (x_t - x_{t-1}) of a sequence, pins at their targets (m).
+  static Points coasting_step(const Sequence& s) {
     Points x = 2.0 * s.x_curr() - s.x_prev();
     s.potential().apply_pins(x);
-    const double coast = s.potential().value(x);
-    gap_solver.solve(s.potential(), s.step_inputs(), x);
-    const double gap = coast - s.potential().value(x);
+    return x;
+  }
+
+  // The divisor of a sequence's step loss (training.loss_scale): 1, or the energy one Newton
+  // iteration from the coasting step `coast` (energy `coast_energy`, J) gains,
+  // E(coast) - E(x_1) (J, at least loss_gap_floor).
+  double loss_divisor(const Sequence& s, Points coast, double coast_energy) {
+    if (config.loss_scale != "newton_gap") return 1.0;
+    gap_solver.solve(s.potential(), s.step_inputs(), coast);
+    const double gap = coast_energy - s.potential().value(coast);
     return std::isfinite(gap) ? std::max(gap, config.loss_gap_floor) : config.loss_gap_floor;
   }
 
@@ -411,6 +416,14 @@ struct Trainer::Impl {
       }
     }
     normalize_batch(norm, &batch);
+    // The coasting energy of each sequence's step: the baseline of the logged excess and of
+    // the Newton-gap divisor.
+    std::vector<Points> coast(seqs.size());
+    std::vector<double> coast_energy(seqs.size());
+    for (size_t i = 0; i < seqs.size(); ++i) {
+      coast[i] = coasting_step(*seqs[i]);
+      coast_energy[i] = seqs[i]->potential().value(coast[i]);
+    }
     const GraphTensors g = to_tensors(batch, steps);
     torch::Tensor x_next;
     {
@@ -425,7 +438,7 @@ struct Trainer::Impl {
           loss = loss +
                  physics_loss(cloth[i], st, seqs[i]->potential().params(), x_next.narrow(0, off, n))
                          .total() /
-                     loss_divisor(*seqs[i]);
+                     loss_divisor(*seqs[i], coast[i], coast_energy[i]);
         }
         loss = loss / static_cast<double>(seqs.size());  // the combined batch's mean, once
                                                          // averaged over the ranks
@@ -452,12 +465,9 @@ struct Trainer::Impl {
       const Points x = all.middleRows(off, n);
       EnergyTerms e;
       const double total = s.potential().value(x, &e);
-      Points coast = 2.0 * s.x_curr() - s.x_prev();
-      s.potential().apply_pins(coast);
-      const double coast_total = s.potential().value(coast);
       for (int t = 0; t < IncrementalPotential::kNumTerms; ++t) row->terms[t] += weight * e[t];
       row->total += weight * total;
-      row->excess += weight * (total - coast_total);
+      row->excess += weight * (total - coast_energy[i]);
       s.finish_step(x);
     }
   }
