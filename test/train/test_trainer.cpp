@@ -113,18 +113,25 @@ TEST(TrainConfig, BaseFileIsReadFirstAndOverridden) {
   const std::string bad = dir.write("bad.yaml", "base: base.yaml\ntraining: {batch_size: 0}\n");
   EXPECT_NE(error(bad).find("batch_size must be >= 1"), std::string::npos) << error(bad);
 
-  for (const char* name : {"small", "single_level", "large"}) {
-    const TrainConfig shipped =
-        TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/" + name + ".yaml");
-    TrainConfig same =
-        TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml");
+  // The model sizes of each recipe differ from its default in the network alone.
+  const auto bundled = [](const std::string& name) {
+    return TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/" + name + ".yaml");
+  };
+  for (const auto& [name, base] :
+       std::vector<std::pair<std::string, std::string>>{{"small", "default"},
+                                                        {"single_level", "default"},
+                                                        {"large", "default"},
+                                                        {"single_level_relaxed", "default_relaxed"},
+                                                        {"large_relaxed", "default_relaxed"}}) {
+    const TrainConfig shipped = bundled(name);
+    TrainConfig same = bundled(base);
     same.network = shipped.network;
     same.path = shipped.path;
     EXPECT_EQ(shipped.to_yaml(), same.to_yaml()) << name << ": only the network differs";
-    EXPECT_NE(shipped.network.to_json(),
-              TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml")
-                  .network.to_json());
+    EXPECT_NE(shipped.network.to_json(), bundled(base).network.to_json()) << name;
   }
+  // The relaxed recipe trains the default network.
+  EXPECT_EQ(bundled("default_relaxed").network.to_json(), bundled("default").network.to_json());
 }
 
 TEST(TrainConfig, CurriculumAndRamps) {
