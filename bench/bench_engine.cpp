@@ -223,9 +223,19 @@ void run_engine(benchmark::State& state, int c, int threads, const std::string& 
   state.counters["bf16"] = engine.stats().bf16 ? 1 : 0;
 }
 
+// libtorch's thread setting does not reach OpenBLAS's own pool (its matrix products): set that
+// pool through OpenBLAS too, so that "threads" is what both use. Returns whether it could.
+bool set_blas_threads(int threads) {
+  using SetThreads = void (*)(int);
+  const auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (set != nullptr) set(threads);
+  return set != nullptr;
+}
+
 void run_libtorch(benchmark::State& state, int c, int threads) {
   Context& ctx = Context::get();
   configure_torch_runtime(threads);
+  state.counters["blas_threads_set"] = set_blas_threads(threads) ? 1 : 0;
   NetworkPredictor predictor(ctx.model);
   const std::vector<GarmentStepInput> inputs{ctx.input(c)};
   predictor.predict(inputs);
@@ -271,12 +281,7 @@ void run_newton(benchmark::State& state, int c) {
 // The machine's single-precision GEMM rate through libtorch (OpenBLAS), n x n by n x n.
 void run_sgemm(benchmark::State& state, int n, int threads) {
   configure_torch_runtime(threads);
-  // libtorch's thread setting does not reach OpenBLAS's own pool: set it through OpenBLAS.
-  using SetThreads = void (*)(int);
-  const auto set_blas_threads =
-      reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  if (set_blas_threads != nullptr) set_blas_threads(threads);
-  state.counters["blas_threads_set"] = set_blas_threads != nullptr ? 1 : 0;
+  state.counters["blas_threads_set"] = set_blas_threads(threads) ? 1 : 0;
   const torch::Tensor a = torch::rand({n, n}), b = torch::rand({n, n});
   torch::Tensor c = torch::mm(a, b);
   for (auto _ : state) {
