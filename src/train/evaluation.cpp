@@ -108,7 +108,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       // The Newton rollout, with one-step comparisons at the sample frames.
       std::mt19937_64 rng(0);
       std::vector<Points> reference;
-      std::map<std::string, std::vector<double>> ratios;
+      std::map<std::string, std::vector<double>> ratios, gaps;
       std::map<std::string, std::pair<double, int>> sq;
       std::vector<std::string> one_step_methods{"network", "coasting"};
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
@@ -158,6 +158,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               if (denom > 1e-12 * std::max(1.0, std::abs(e_star)) && xc.allFinite()) {
                 r = (pot.value(xc) - e_star) / denom;
                 ratios[name].push_back(r);
+                gaps[name].push_back(denom);
               }
               const auto [s2, n] = free_squared_distance(ref.cloth(), xc, x);
               sq[name].first += s2;
@@ -188,6 +189,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         s.p90_r = percentile(ratios[name], 0.9);
         s.rms_mm = sq[name].second > 0 ? 1e3 * std::sqrt(sq[name].first / sq[name].second) : kNaN;
         s.median_ms = percentile(step_ms[name], 0.5);
+        s.sample_r = ratios[name];
+        s.sample_gap_j = gaps[name];
         c.one_step.push_back(s);
       }
 
@@ -245,6 +248,53 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
   return result;
 }
 
+std::vector<EnergySplit> energy_split(const EvalResult& result) {
+  std::vector<std::string> garments, methods;
+  const auto add = [](std::vector<std::string>& v, const std::string& x) {
+    if (std::find(v.begin(), v.end(), x) == v.end()) v.push_back(x);
+  };
+  for (const EvalCase& c : result.cases) {
+    add(garments, c.garment);
+    for (const OneStepStats& s : c.one_step) add(methods, s.method);
+  }
+  std::vector<EnergySplit> out;
+  for (const std::string& g : garments) {
+    // Pooled samples of one method over the garment's cases: (gap J, r).
+    const auto pooled = [&](const std::string& method) {
+      std::vector<std::pair<double, double>> v;
+      for (const EvalCase& c : result.cases) {
+        if (c.garment != g) continue;
+        for (const OneStepStats& s : c.one_step) {
+          if (s.method != method) continue;
+          for (size_t i = 0; i < s.sample_r.size() && i < s.sample_gap_j.size(); ++i) {
+            v.emplace_back(s.sample_gap_j[i], s.sample_r[i]);
+          }
+        }
+      }
+      return v;
+    };
+    std::vector<double> coast_gaps;
+    for (const auto& [gap, r] : pooled("coasting")) coast_gaps.push_back(gap);
+    if (coast_gaps.empty()) continue;
+    const double threshold = percentile(coast_gaps, 0.5);
+    for (const std::string& m : methods) {
+      std::vector<double> low, high;
+      for (const auto& [gap, r] : pooled(m)) (gap < threshold ? low : high).push_back(r);
+      if (low.empty() && high.empty()) continue;
+      EnergySplit e;
+      e.garment = g;
+      e.method = m;
+      e.threshold_j = threshold;
+      e.low_samples = static_cast<int>(low.size());
+      e.high_samples = static_cast<int>(high.size());
+      e.low_median_r = percentile(low, 0.5);
+      e.high_median_r = percentile(high, 0.5);
+      out.push_back(e);
+    }
+  }
+  return out;
+}
+
 std::string eval_json(const EvalResult& r) {
   nlohmann::json j;
   j["model"] = r.model_path;
@@ -257,7 +307,9 @@ std::string eval_json(const EvalResult& r) {
                                   {"median_r", s.median_r},
                                   {"p90_r", s.p90_r},
                                   {"rms_mm", s.rms_mm},
-                                  {"median_ms", s.median_ms}};
+                                  {"median_ms", s.median_ms},
+                                  {"sample_r", s.sample_r},
+                                  {"sample_gap_j", s.sample_gap_j}};
     }
     for (const RolloutStats& s : c.rollouts) {
       nlohmann::json rms;
@@ -272,6 +324,16 @@ std::string eval_json(const EvalResult& r) {
                                  {"seconds_per_frame", s.seconds_per_frame}};
     }
     j["cases"].push_back(jc);
+  }
+  j["energy_split"] = nlohmann::json::array();
+  for (const EnergySplit& e : energy_split(r)) {
+    j["energy_split"].push_back({{"garment", e.garment},
+                                 {"method", e.method},
+                                 {"threshold_j", e.threshold_j},
+                                 {"low_samples", e.low_samples},
+                                 {"low_median_r", e.low_median_r},
+                                 {"high_samples", e.high_samples},
+                                 {"high_median_r", e.high_median_r}});
   }
   return j.dump(2);
 }
@@ -305,6 +367,18 @@ std::string eval_table(const EvalResult& r) {
       for (double v : s.rms_to_newton_mm) line += fmt::format(" {:>9}", num(v, 2));
       out += line + fmt::format(" {:>9}\n", num(s.seconds_per_frame, 4));
     }
+  }
+  std::string garment;
+  for (const EnergySplit& e : energy_split(r)) {
+    if (e.garment != garment) {
+      garment = e.garment;
+      out += fmt::format(
+          "\n{}, every motion pooled: one-step r split at the median energy at stake, "
+          "E(coast) - E* = {:.3e} J\n  {:<28} {:>14} {:>8} {:>14} {:>8}\n",
+          e.garment, e.threshold_j, "method", "below: med r", "samples", "above: med r", "samples");
+    }
+    out += fmt::format("    {:<26} {:>14} {:>8} {:>14} {:>8}\n", e.method, num(e.low_median_r, 4),
+                       e.low_samples, num(e.high_median_r, 4), e.high_samples);
   }
   return out;
 }

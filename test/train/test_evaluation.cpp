@@ -69,6 +69,66 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 6 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
+  // Every sample with an r also has its energy at stake, and the split counts them all.
+  for (const EvalCase& e : r.cases) {
+    for (const OneStepStats& s : e.one_step) {
+      EXPECT_EQ(s.sample_r.size(), static_cast<size_t>(s.samples)) << s.method;
+      EXPECT_EQ(s.sample_gap_j.size(), s.sample_r.size()) << s.method;
+      for (double gap : s.sample_gap_j) EXPECT_GT(gap, 0.0) << s.method;
+    }
+  }
+  for (const EnergySplit& e : energy_split(r)) {
+    EXPECT_EQ(e.low_samples + e.high_samples, static_cast<int>(2 * r.cases.size())) << e.method;
+    if (e.method == "coasting") {
+      if (e.low_samples > 0) {
+        EXPECT_DOUBLE_EQ(e.low_median_r, 1.0);
+      }
+      EXPECT_DOUBLE_EQ(e.high_median_r, 1.0);
+    }
+  }
+  EXPECT_EQ(j["energy_split"].size(), energy_split(r).size());
+  EXPECT_NE(eval_table(r).find("median energy at stake"), std::string::npos);
+}
+
+// The split pools a garment's motions, cuts at the median gap of coasting's samples, and gives
+// each half's median r; a second garment gets its own threshold.
+TEST(Evaluation, EnergySplitPoolsMotionsAndCutsAtTheMedianGap) {
+  const auto stats = [](const std::string& method, std::vector<double> r, std::vector<double> gap) {
+    OneStepStats s;
+    s.method = method;
+    s.samples = static_cast<int>(r.size());
+    s.sample_r = std::move(r);
+    s.sample_gap_j = std::move(gap);
+    return s;
+  };
+  EvalResult result;
+  EvalCase a{"cape", "walk", true, {}, {}};
+  a.one_step = {stats("coasting", {1, 1}, {0.001, 10.0}),
+                stats("network", {3.0, 0.1}, {0.001, 10.0})};
+  EvalCase b{"cape", "swing", true, {}, {}};
+  // The network's r is missing on one step (no r where its prediction was not finite).
+  b.one_step = {stats("coasting", {1, 1}, {0.002, 5.0}), stats("network", {5.0}, {0.002})};
+  EvalCase c{"skirt", "walk", false, {}, {}};
+  c.one_step = {stats("coasting", {1, 1, 1}, {1.0, 2.0, 3.0}),
+                stats("network", {0.5, 0.4, 0.3}, {1.0, 2.0, 3.0})};
+  result.cases = {a, b, c};
+  const std::vector<EnergySplit> split = energy_split(result);
+  ASSERT_EQ(split.size(), 4u);
+  EXPECT_EQ(split[0].garment, "cape");
+  EXPECT_EQ(split[0].method, "coasting");
+  EXPECT_DOUBLE_EQ(split[0].threshold_j, 0.5 * (0.002 + 5.0));  // median of 4 gaps
+  EXPECT_EQ(split[1].method, "network");
+  EXPECT_EQ(split[1].low_samples, 2);  // gaps 0.001 and 0.002
+  EXPECT_DOUBLE_EQ(split[1].low_median_r, 4.0);
+  EXPECT_EQ(split[1].high_samples, 1);
+  EXPECT_DOUBLE_EQ(split[1].high_median_r, 0.1);
+  EXPECT_EQ(split[3].garment, "skirt");
+  EXPECT_DOUBLE_EQ(split[3].threshold_j, 2.0);
+  EXPECT_EQ(split[3].low_samples, 1);  // below 2 J: the 1 J step only
+  EXPECT_DOUBLE_EQ(split[3].low_median_r, 0.5);
+  EXPECT_EQ(split[3].high_samples, 2);
+  EXPECT_DOUBLE_EQ(split[3].high_median_r, 0.35);
+  EXPECT_TRUE(energy_split(EvalResult{}).empty());
 }
 
 }  // namespace

@@ -28,6 +28,18 @@ struct OneStepStats {
   /// Median wall time of the method's step on these states, ms (the network: InferenceEngine,
   /// graph building included; Newton: the solve; coasting: 0).
   double median_ms = 0;
+  /// Per sample with a defined r, in frame order: r and the energy at stake of the step,
+  /// E(x_inertial) - E(x*) (J).
+  std::vector<double> sample_r, sample_gap_j;
+};
+
+/// One method's one-step r on one garment (every motion pooled), split at the median energy at
+/// stake of that garment's steps: the steps near rest weigh as much in r as violent ones.
+struct EnergySplit {
+  std::string garment, method;
+  double threshold_j = 0;  ///< the median E(x_inertial) - E(x*) of the garment's samples, J
+  int low_samples = 0, high_samples = 0;       ///< samples below / at or above the threshold
+  double low_median_r = 0, high_median_r = 0;  ///< NaN where a half has no sample
 };
 
 /// Rollout statistics of one method.
@@ -63,9 +75,14 @@ struct EvalResult {
 EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log,
                     std::vector<JointMotion> motions = {});
 
-/// The result as JSON (NaN written as null).
+/// The one-step r of every garment and method split at the garment's median energy at stake
+/// (coasting's samples, which every step with a defined r has, set the threshold). In the order
+/// of the cases' garments, then of their methods.
+std::vector<EnergySplit> energy_split(const EvalResult& result);
+
+/// The result as JSON (NaN written as null), energy_split() included.
 std::string eval_json(const EvalResult& result);
-/// The result as a plain-text table.
+/// The result as a plain-text table, energy_split() at the end.
 std::string eval_table(const EvalResult& result);
 /// The one-step results as CSV (one row per garment, motion and method: median and p90 r, RMS
 /// mm, median ms per step): the run-time / error trade-off, for plotting.
