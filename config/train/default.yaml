@@ -77,6 +77,11 @@ data:
   relaxed_start_probability: 0.0
   relaxed_trajectories: 4
   relaxed_frames: 60
+  # The share of iterations whose sequences first advance by the network itself, without
+  # gradient, for 1 to network_start_max_steps steps (the same count for the whole batch), so
+  # that it learns from the states its own errors lead to. 0: never.
+  network_start_probability: 0.0
+  network_start_max_steps: 8
   skinning_neighbors: 8         # start states: linear blend skinning onto the posed mannequin,
   skinning_smoothing: 150       # weights smoothed over the garment (training_data.h)
 

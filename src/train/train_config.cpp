@@ -176,6 +176,8 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   data.get("relaxed_start_probability", &c.relaxed_start_probability);
   data.get("relaxed_trajectories", &c.relaxed_trajectories);
   data.get("relaxed_frames", &c.relaxed_frames);
+  data.get("network_start_probability", &c.network_start_probability);
+  data.get("network_start_max_steps", &c.network_start_max_steps);
   data.get("skinning_neighbors", &c.skinning_neighbors);
   data.get("skinning_smoothing", &c.skinning_smoothing);
   data.finish();
@@ -256,6 +258,12 @@ void TrainConfig::validate() const {
           fmt::format("data.relaxed_trajectories must be >= 1, got {}", relaxed_trajectories));
   require(relaxed_frames >= 2, f,
           fmt::format("data.relaxed_frames must be >= 2, got {}", relaxed_frames));
+  require(network_start_probability >= 0 && network_start_probability <= 1, f,
+          fmt::format("data.network_start_probability must be in [0, 1], got {}",
+                      network_start_probability));
+  require(network_start_max_steps >= 1 && network_start_max_steps <= 1000, f,
+          fmt::format("data.network_start_max_steps must be in [1, 1000], got {}",
+                      network_start_max_steps));
   require(skinning_neighbors >= 1, f,
           fmt::format("data.skinning_neighbors must be >= 1, got {}", skinning_neighbors));
   require(skinning_smoothing >= 0, f,
@@ -339,6 +347,8 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "relaxed_start_probability" << YAML::Value << relaxed_start_probability;
   out << YAML::Key << "relaxed_trajectories" << YAML::Value << relaxed_trajectories;
   out << YAML::Key << "relaxed_frames" << YAML::Value << relaxed_frames;
+  out << YAML::Key << "network_start_probability" << YAML::Value << network_start_probability;
+  out << YAML::Key << "network_start_max_steps" << YAML::Value << network_start_max_steps;
   out << YAML::Key << "skinning_neighbors" << YAML::Value << skinning_neighbors;
   out << YAML::Key << "skinning_smoothing" << YAML::Value << skinning_smoothing;
   out << YAML::EndMap;

@@ -30,13 +30,14 @@ constexpr const char* kOptimizerTensor = "trainer.optimizer";
 
 const char* kCsvHeader =
     "iteration,rollout_steps,learning_rate,collision_weight,total,stretch,bend,gravity,inertia,"
-    "collision,friction,excess,grad_norm,seconds,warmup";
+    "collision,friction,excess,grad_norm,seconds,warmup,lead_steps";
 
 std::string csv_row(const LossRow& r) {
   std::string s = fmt::format("{},{},{:.6g},{:.6g},{:.10g}", r.iteration, r.rollout_steps,
                               r.learning_rate, r.collision_weight, r.total);
   for (double t : r.terms) s += fmt::format(",{:.10g}", t);
-  s += fmt::format(",{:.10g},{:.6g},{:.6g},{}", r.excess, r.grad_norm, r.seconds, r.warmup ? 1 : 0);
+  s += fmt::format(",{:.10g},{:.6g},{:.6g},{},{}", r.excess, r.grad_norm, r.seconds,
+                   r.warmup ? 1 : 0, r.lead_steps);
   return s;
 }
 
@@ -51,7 +52,7 @@ std::vector<LossRow> read_csv(const fs::path& path, std::int64_t before) {
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v.size() != 15) continue;
+    if (v.size() != 15 && v.size() != 16) continue;  // 15: logs from before lead_steps
     LossRow r;
     r.iteration = static_cast<std::int64_t>(v[0]);
     if (r.iteration >= before) break;
@@ -64,6 +65,7 @@ std::vector<LossRow> read_csv(const fs::path& path, std::int64_t before) {
     r.grad_norm = v[12];
     r.seconds = v[13];
     r.warmup = v[14] != 0;
+    r.lead_steps = v.size() > 15 ? static_cast<int>(v[15]) : 0;
     rows.push_back(r);
   }
   return rows;
@@ -492,14 +494,25 @@ struct Trainer::Impl {
           (row.rollout_steps > 1 && !config.moving_starts) || u(rng) < config.settle_probability;
       draws.emplace_back(settle, rng());
     }
+    // Steps the network advances the batch without gradient before the loss steps
+    // (data.network_start_probability); drawn only where the option is on.
+    int lead = 0;
+    if (!row.warmup && config.network_start_probability > 0 &&
+        u(rng) < config.network_start_probability) {
+      lead = std::uniform_int_distribution<int>(1, config.network_start_max_steps)(rng);
+    }
     std::vector<std::unique_ptr<Sequence>> seqs;
     std::vector<ClothTensors> cloth;
     for (int b = rank * local_batch; b < (rank + 1) * local_batch; ++b) {
       std::mt19937_64 r(draws[static_cast<size_t>(b)].second);
-      seqs.push_back(make_sequence(r, row.rollout_steps, draws[static_cast<size_t>(b)].first,
+      seqs.push_back(make_sequence(r, lead + row.rollout_steps, draws[static_cast<size_t>(b)].first,
                                    row.collision_weight));
       cloth.push_back(ClothTensors::build(seqs.back()->cloth(), config.physics, torch::kFloat32));
     }
+    LossRow lead_row;  // not logged: the loss row is the loss steps'
+    lead_row.rollout_steps = std::max(1, lead);
+    for (int k = 0; k < lead; ++k) step(seqs, cloth, false, false, &lead_row);
+    row.lead_steps = lead;
     for (int k = 0; k < row.rollout_steps; ++k) step(seqs, cloth, row.warmup, !row.warmup, &row);
     if (world_size > 1) {
       // The log row of the combined batch: each rank's terms are means over its share. (Rows of
@@ -642,13 +655,15 @@ struct Trainer::Impl {
         window_start = now;
         window_iterations = 0;
         log(fmt::format(
-            "it {}/{} {:.3f} it/s ETA {} | rollout {} lr {:.2e} w_coll {:.2e} |g| {:.3g}{} | "
+            "it {}/{} {:.3f} it/s ETA {} | rollout {}{} lr {:.2e} w_coll {:.2e} |g| {:.3g}{} | "
             "excess {:+.4e} J | stretch {:.4e} bend {:.4e} gravity {:+.4e} inertia {:.4e} "
             "collision {:.4e} friction {:.4e}",
             iteration, target, rate, duration(rate > 0 ? (target - iteration) / rate : -1),
-            row.rollout_steps, row.learning_rate, row.collision_weight, row.grad_norm,
-            row.warmup ? " (warm-up)" : "", row.excess, row.terms[0], row.terms[1], row.terms[2],
-            row.terms[3], row.terms[4], row.terms[5]));
+            row.rollout_steps,
+            row.lead_steps > 0 ? fmt::format(" after {} network steps", row.lead_steps) : "",
+            row.learning_rate, row.collision_weight, row.grad_norm, row.warmup ? " (warm-up)" : "",
+            row.excess, row.terms[0], row.terms[1], row.terms[2], row.terms[3], row.terms[4],
+            row.terms[5]));
         write_csv();
       }
       if (iteration % config.checkpoint_every == 0 && !last) {

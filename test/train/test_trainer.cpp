@@ -73,6 +73,8 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("data: {relaxed_start_probability: -0.1}", "relaxed_start_probability must be in [0, 1]");
   expect("data: {relaxed_trajectories: 0}", "relaxed_trajectories must be >= 1");
   expect("data: {relaxed_frames: 1}", "relaxed_frames must be >= 2");
+  expect("data: {network_start_probability: 1.5}", "network_start_probability must be in [0, 1]");
+  expect("data: {network_start_max_steps: 0}", "network_start_max_steps must be in [1, 1000]");
   expect("training: {loss_scale: gap}", "loss_scale must be energy or newton_gap, got 'gap'");
   expect("training: {loss_gap_floor: 0}", "loss_gap_floor must be > 0 J");
   EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
@@ -354,6 +356,50 @@ TEST(Trainer, RelaxedStartsAndTheNewtonGapScaleTrainAndResumeExactly) {
   Trainer(c, ob).run();
   ob.iterations = 7;
   Trainer(c, ob).run();
+  const ModelData ma = load_model(a.file("model.safetensors"));
+  const ModelData mb = load_model(b.file("model.safetensors"));
+  for (const auto& [name, t] : ma.parameters) {
+    EXPECT_EQ(t.bytes, mb.parameters.at(name).bytes) << name;
+  }
+}
+
+// Network starts: after the warm-up each iteration first advances its batch by the network for
+// 1 to network_start_max_steps steps without gradient; the log says how many, and a resumed
+// run draws the same counts, so it reproduces an uninterrupted one bit for bit.
+TEST(Trainer, NetworkStartsAreLoggedAndResumeExactly) {
+  TrainConfig c = tiny_config();
+  c.network_start_probability = 1.0;
+  c.network_start_max_steps = 3;
+  c.batch_size = 1;
+  testing::TempDir a, b;
+  TrainOptions oa;
+  oa.output_dir = a.path().string();
+  oa.iterations = 7;
+  const TrainResult ra = Trainer(c, oa).run();
+  ASSERT_EQ(ra.rows.size(), 7u);
+  for (const LossRow& row : ra.rows) {
+    EXPECT_TRUE(std::isfinite(row.total)) << row.iteration;
+    if (row.warmup) {
+      EXPECT_EQ(row.lead_steps, 0) << row.iteration;
+    } else {
+      EXPECT_GE(row.lead_steps, 1) << row.iteration;
+      EXPECT_LE(row.lead_steps, 3) << row.iteration;
+    }
+  }
+  std::ifstream csv(a.file("log.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_NE(header.find(",lead_steps"), std::string::npos) << header;
+  TrainOptions ob;
+  ob.output_dir = b.path().string();
+  ob.iterations = 5;
+  Trainer(c, ob).run();
+  ob.iterations = 7;
+  const TrainResult rb = Trainer(c, ob).run();
+  ASSERT_EQ(rb.rows.size(), 2u);  // this run's: iterations 5 and 6
+  for (size_t i = 0; i < rb.rows.size(); ++i) {
+    EXPECT_EQ(rb.rows[i].lead_steps, ra.rows[5 + i].lead_steps) << i;
+  }
   const ModelData ma = load_model(a.file("model.safetensors"));
   const ModelData mb = load_model(b.file("model.safetensors"));
   for (const auto& [name, t] : ma.parameters) {

@@ -92,6 +92,13 @@ struct TrainConfig {
   double relaxed_start_probability = 0.0;
   int relaxed_trajectories = 4;
   int relaxed_frames = 60;
+  /// The probability that an iteration's sequences (after the warm-up) first advance by the
+  /// network itself, without gradient, for 1 to network_start_max_steps steps (uniform, the
+  /// same count for the whole batch), before the steps the loss is taken on: the network then
+  /// learns from the states its own errors lead to, at the cost of those extra forward passes.
+  /// 0: never (and no random draw is made, so such a config trains as before).
+  double network_start_probability = 0.0;
+  int network_start_max_steps = 8;
   /// Nearest body and pinned vertices voting for a garment vertex's skinning frames, and the
   /// smoothing of the weights over the garment (training_data.h SkinningOptions).
   int skinning_neighbors = 8;

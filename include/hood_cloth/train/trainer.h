@@ -37,6 +37,9 @@ struct LossRow {
   int skipped_updates = 0;  ///< steps whose gradient was not finite (no update made)
   double seconds = 0;       ///< wall time of the iteration
   bool warmup = false;
+  /// Steps the network advanced the batch without gradient before the loss steps
+  /// (data.network_start_probability); 0 for none.
+  int lead_steps = 0;
 };
 
 /// Where and how to train.
