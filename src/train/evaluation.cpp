@@ -33,12 +33,6 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
-Points coast(const Sequence& s) {
-  Points x = 2.0 * s.x_curr() - s.x_prev();
-  s.potential().apply_pins(x);
-  return x;
-}
-
 using Method = std::function<Points(Sequence&)>;
 
 // Mean of a - b over the free vertices (m): a systematic offset, which the RMS alone does not
@@ -126,12 +120,12 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           inside +=
               count_inside(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
           vertex_frames += static_cast<double>(ref.x_curr().rows());
-          Points x = coast(ref);
+          Points x = ref.coasting_step();
           newton.solve(ref.potential(), ref.step_inputs(), x);
           if (std::find(sample_frames.begin(), sample_frames.end(), k) != sample_frames.end()) {
             const IncrementalPotential& pot = ref.potential();
             const double e_star = pot.value(x);
-            const Points x_in = coast(ref);
+            const Points x_in = ref.coasting_step();
             const double denom = pot.value(x_in) - e_star;
             std::map<std::string, Points> candidates{{"coasting", x_in}};
             step_ms["coasting"].push_back(0.0);
@@ -197,9 +191,9 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       // Rollouts of the network and the baselines from the same start.
       const std::vector<std::pair<std::string, Method>> methods{
           {"network", [&](Sequence& s) { return predictor.predict({s.graph_input()}).front(); }},
-          {"coasting", [](Sequence& s) { return coast(s); }},
+          {"coasting", [](Sequence& s) { return s.coasting_step(); }},
           {"newton_1", [&](Sequence& s) {
-             Points x = coast(s);
+             Points x = s.coasting_step();
              newton1.solve(s.potential(), s.step_inputs(), x);
              return x;
            }}};

@@ -369,13 +369,6 @@ struct Trainer::Impl {
     return o;
   }
 
-  // The coasting step x_t + (x_t - x_{t-1}) of a sequence, pins at their targets (m).
-  static Points coasting_step(const Sequence& s) {
-    Points x = 2.0 * s.x_curr() - s.x_prev();
-    s.potential().apply_pins(x);
-    return x;
-  }
-
   // The divisor of a sequence's step loss (training.loss_scale): 1, or the energy one Newton
   // iteration from the coasting step `coast` (energy `coast_energy`, J) gains,
   // E(coast) - E(x_1) (J, at least loss_gap_floor).
@@ -423,7 +416,7 @@ struct Trainer::Impl {
     std::vector<Points> coast(seqs.size());
     std::vector<double> coast_energy(seqs.size());
     for (size_t i = 0; i < seqs.size(); ++i) {
-      coast[i] = coasting_step(*seqs[i]);
+      coast[i] = seqs[i]->coasting_step();
       coast_energy[i] = seqs[i]->potential().value(coast[i]);
     }
     const GraphTensors g = to_tensors(batch, steps);

@@ -181,6 +181,13 @@ class Sequence {
   const IncrementalPotential& potential() const { return *potential_; }
   IncrementalPotential& mutable_potential() { return *potential_; }
   const StepInputs& step_inputs() const { return inputs_; }
+  /// The coasting step x_t + (x_t - x_{t-1}), pinned vertices at their targets (world, m;
+  /// vertices x 3): the baseline of r and of the training loss. After prepare_step().
+  Points coasting_step() const {
+    Points x = 2.0 * x_curr() - x_prev();
+    potential().apply_pins(x);
+    return x;
+  }
   int step() const { return step_; }  ///< steps finished
   double dt() const { return dt_step_; }
   const Points& x_prev() const { return x_prev_; }
