@@ -221,11 +221,15 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   summary["steps"] = state.frame;
   summary["wall_seconds"] = wall;
   int failures = 0;
+  const int refine = network ? config.network.refine_iterations : 0;
+  if (network) summary["refine_iterations"] = refine;
   if (network) {
     fmt::print(
-        "solver network: {} ({} engine thread(s), {} kernels); ms/step is the batch's "
-        "prediction\n",
-        config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()));
+        "solver network: {} ({} engine thread(s), {} kernels{}); ms/step is the batch's "
+        "prediction{}\n",
+        config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
+        refine > 0 ? fmt::format(", {} Newton iteration(s) from its step", refine) : "",
+        refine > 0 ? " and the garment's refinement" : "");
   } else {
     fmt::print("solver newton\n");
   }
@@ -258,6 +262,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       out["mean_gradient_norm"] = s.energy_steps ? nlohmann::json(s.gradient_norm / s.energy_steps)
                                                  : nlohmann::json();  // report_energy off
       out["fallback_steps"] = s.fallback_steps;  // replaced by Newton (scene key fallback)
+      if (refine > 0)
+        out["mean_newton_iterations"] = mean_iters;  // the refinement's and fallback's
     } else {
       out["mean_newton_iterations"] = mean_iters;
       out["max_newton_iterations"] = s.max_iterations;
@@ -271,8 +277,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     fmt::print(
         "{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>7.1f}% {:>5} {:>11.4g}\n", name,
         model.garments[g].cloth.num_vertices(), s.steps,
-        network ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms, 1e3 * s.max_penetration,
-        100 * s.max_stretch, 100 * s.max_compression, s.nan_steps,
+        network && refine == 0 ? std::string("-") : fmt::format("{:.1f}", mean_iters), ms,
+        1e3 * s.max_penetration, 100 * s.max_stretch, 100 * s.max_compression, s.nan_steps,
         s.energy_steps ? s.energy / s.energy_steps : std::nan(""));
     failures += s.nan_steps > 0;
     if (network && s.fallback_steps > 0) {

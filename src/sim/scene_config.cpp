@@ -280,15 +280,16 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   if (root["solver"]) {
     const auto& s = root["solver"];
     const auto w = top.sub("solver");
-    check_keys(
-        s, w,
-        {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
-         "contact_rounds", "weights", "threads", "report_energy", "precision"});
+    check_keys(s, w,
+               {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
+                "max_line_search", "contact_rounds", "weights", "threads", "report_energy",
+                "precision", "refine_iterations"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
     read_opt(s, "report_energy", w, cfg.network.report_energy);
     read_opt(s, "precision", w, cfg.network.precision);
+    read_opt(s, "refine_iterations", w, cfg.network.refine_iterations);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
@@ -410,6 +411,10 @@ void SceneConfig::validate() const {
   if (network.precision != "float32" && network.precision != "bfloat16") {
     top.sub("solver.precision")
         .fail(fmt::format("'{}' is not one of float32, bfloat16", network.precision));
+  }
+  if (network.refine_iterations < 0 || network.refine_iterations > 100) {
+    top.sub("solver.refine_iterations")
+        .fail(fmt::format("{} is not in [0, 100]", network.refine_iterations));
   }
   const auto rw = top.sub("rest");
   if (rest.still_steps < 1)

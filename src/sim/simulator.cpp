@@ -164,6 +164,10 @@ Simulator::Simulator(const SceneModel& model) : model_(model) {
     work_[g].potential =
         std::make_unique<IncrementalPotential>(model.garments[g].cloth, model.config.physics);
     work_[g].solver = NewtonSolver(model.config.newton);
+    NewtonOptions refine = model.config.newton;
+    refine.max_iterations = std::max(1, model.config.network.refine_iterations);
+    refine.contact_rounds = 0;
+    work_[g].refine = NewtonSolver(refine);
   }
   if (model.config.solver == "network") {
     const std::string where = fmt::format("{}: solver.weights", model.config.path);
@@ -252,7 +256,8 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   // Pin targets at t+1 and the potential of every awake garment: Newton minimises it, the
   // network's prediction is measured with it (unless network.report_energy is off: then it is
   // prepared only when the fallback needs Newton's step).
-  const bool prepare_all = !engine_ || model_.config.network.report_energy;
+  const bool prepare_all = !engine_ || model_.config.network.report_energy ||
+                           model_.config.network.refine_iterations > 0;
   for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
@@ -436,6 +441,12 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     r.converged = true;
     state.last_reports[g].energy_reported = prepared_[g] != 0;
     if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
+    if (model_.config.network.refine_iterations > 0) {
+      r = w.refine.solve(*w.potential, w.inputs, w.x_next);
+      r.seconds += seconds;
+      r.converged = true;
+      continue;
+    }
     w.potential->value(w.x_next, &r.energy);
     w.potential->gradient(w.x_next, gradient_);
     double squared = gradient_.squaredNorm();

@@ -106,6 +106,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::map<std::string, std::pair<double, int>> sq;
       std::vector<std::string> one_step_methods{"network", "coasting"};
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
+      one_step_methods.push_back("network_newton_1");
       std::map<std::string, std::vector<double>> step_ms;
       RolloutStats newton_stats;
       newton_stats.method = "newton";
@@ -146,6 +147,13 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
             for (auto& [name, solver] : truncated) {
               timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
             }
+            // The network's step as Newton's starting point: one iteration from it.
+            timed("network_newton_1", [&](Points& y) {
+              std::vector<Points> out;
+              engine.predict({ref.graph_input()}, &out);
+              y = out.front();
+              newton1.solve(pot, ref.step_inputs(), y);
+            });
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
               double r = kNaN;
@@ -192,9 +200,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       const std::vector<std::pair<std::string, Method>> methods{
           {"network", [&](Sequence& s) { return predictor.predict({s.graph_input()}).front(); }},
           {"coasting", [](Sequence& s) { return s.coasting_step(); }},
-          {"newton_1", [&](Sequence& s) {
+          {"newton_1",
+           [&](Sequence& s) {
              Points x = s.coasting_step();
              newton1.solve(s.potential(), s.step_inputs(), x);
+             return x;
+           }},
+          {"network_newton_1", [&](Sequence& s) {
+             Points x = predictor.predict({s.graph_input()}).front();
+             if (x.allFinite()) newton1.solve(s.potential(), s.step_inputs(), x);
              return x;
            }}};
       for (const auto& [name, method] : methods) {

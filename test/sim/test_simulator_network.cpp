@@ -214,6 +214,54 @@ TEST(NetworkSolver, Bfloat16PrecisionStaysNearTheFloat32Steps) {
   }
 }
 
+// solver.refine_iterations: Newton iterations from the network's step on the same potential.
+// From the same state, one iteration never raises the energy of the network's step (line
+// search) and is reported as such; fifty reach the energy of Newton's own step (the positions
+// can differ by a millimetre along the nearly flat directions of a cloth lying on the body).
+TEST(NetworkSolver, RefineIterationsTakeTheStepToNewtonsMinimum) {
+  const NetworkScene s(", refine_iterations: 1");
+  const SceneConfig once = SceneConfig::load(s.scene);
+  EXPECT_EQ(once.network.refine_iterations, 1);
+  SceneConfig plain = once, fifty = once, newton = once;
+  plain.network.refine_iterations = 0;
+  fifty.network.refine_iterations = 50;
+  newton.solver = "newton";
+  newton.newton.contact_rounds = 0;  // the refinement keeps the contacts at t too
+  // Both to a tight tolerance: relative to the initial gradient, which differs between a start
+  // at the random network's step and one at coasting.
+  for (SceneConfig* c : {&fifty, &newton}) c->newton.relative_tolerance = 1e-12;
+  const SceneModel plain_model = model_with_body(plain), once_model = model_with_body(once),
+                   fifty_model = model_with_body(fifty), newton_model = model_with_body(newton);
+  Simulator a(plain_model), b(once_model), c(fifty_model), n(newton_model);
+  SceneState sa;
+  a.reset(sa);
+  for (int k = 1; k <= 3; ++k) {
+    SceneState sb = sa, sc = sa, sn = sa;  // each step from the same state
+    a.step(sa, frame_at(plain_model, k));
+    b.step(sb, frame_at(once_model, k));
+    c.step(sc, frame_at(fifty_model, k));
+    n.step(sn, frame_at(newton_model, k));
+    for (size_t g = 0; g < plain_model.garments.size(); ++g) {
+      const NewtonReport &ra = sa.last_reports[g].newton, &rb = sb.last_reports[g].newton,
+                         &rc = sc.last_reports[g].newton, &rn = sn.last_reports[g].newton;
+      const double scale = 1e-9 * (1.0 + std::abs(ra.energy.total()));
+      EXPECT_EQ(ra.iterations, 0);
+      EXPECT_EQ(rb.iterations, 1) << "garment " << g << " step " << k;
+      EXPECT_TRUE(sb.last_reports[g].energy_reported);
+      EXPECT_TRUE(rb.converged);  // it stops at its count by design
+      EXPECT_LE(rb.energy.total(), ra.energy.total() + scale) << "garment " << g << " step " << k;
+      EXPECT_LE(rc.energy.total(), rb.energy.total() + scale) << "garment " << g << " step " << k;
+      EXPECT_LT(rb.energy.total(), ra.energy.total()) << "garment " << g << " step " << k;
+      EXPECT_NEAR(rc.energy.total(), rn.energy.total(), 1e-6 * (1.0 + std::abs(rn.energy.total())))
+          << "garment " << g << " step " << k;
+    }
+  }
+  const NetworkScene bad(", refine_iterations: -1");
+  const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+  EXPECT_NE(e.find("solver.refine_iterations"), std::string::npos) << e;
+  EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
+}
+
 TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
   const NetworkScene s;
   const SceneModel model = model_with_body(SceneConfig::load(s.scene));

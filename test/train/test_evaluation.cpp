@@ -5,8 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "../common/temp_dir.h"
 #include "hood_cloth/train/evaluation.h"
@@ -42,7 +46,8 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
     EXPECT_FALSE(e.garment_held_out);  // trained on here
     std::map<std::string, OneStepStats> by;
     for (const OneStepStats& s : e.one_step) by[s.method] = s;
-    for (const char* m : {"network", "coasting", "newton_1", "newton_2", "newton_3", "newton_5"}) {
+    for (const char* m : {"network", "coasting", "newton_1", "newton_2", "newton_3", "newton_5",
+                          "network_newton_1"}) {
       ASSERT_TRUE(by.count(m)) << m;
       EXPECT_EQ(by[m].samples, 2) << m;
       EXPECT_GE(by[m].median_ms, 0.0) << m;
@@ -55,6 +60,15 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
     EXPECT_LE(by["newton_5"].median_r, by["newton_2"].median_r + 1e-9);
     EXPECT_LT(by["newton_5"].median_r, 0.5);
     EXPECT_LE(by["newton_5"].rms_mm, by["coasting"].rms_mm);
+    // A Newton iteration from the network's step never raises its energy (line search).
+    const std::vector<double>& net_r = by["network"].sample_r;
+    const std::vector<double>& refined_r = by["network_newton_1"].sample_r;
+    ASSERT_EQ(refined_r.size(), net_r.size());
+    for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined_r[i], net_r[i] + 1e-9) << i;
+    std::set<std::string> rollouts;
+    for (const RolloutStats& s : e.rollouts) rollouts.insert(s.method);
+    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "coasting", "newton_1",
+                                               "network_newton_1", "newton"}));
     for (const RolloutStats& s : e.rollouts) {
       EXPECT_EQ(s.frames, 4) << s.method;
       if (s.method == "newton") {
@@ -66,7 +80,7 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
   const nlohmann::json j = nlohmann::json::parse(eval_json(r));
   EXPECT_TRUE(j["cases"][0]["one_step"]["newton_3"].contains("median_ms"));
   const std::string csv = eval_one_step_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 6 * r.cases.size()));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 7 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
   // Every sample with an r also has its energy at stake, and the split counts them all.

@@ -69,6 +69,12 @@ struct NetworkSolverConfig {
   /// accelerations within ~1.5e-2 of float32's largest; float32 elsewhere). Scene key
   /// `solver: {precision: ...}`.
   std::string precision = "float32";
+  /// Newton iterations run from the network's step on the same incremental potential (the
+  /// network as the reference solver's initial guess; solver.max_line_search and the tolerances
+  /// apply, contacts are not refreshed): 0, the default, publishes the network's step itself.
+  /// Each iteration costs about one Newton iteration of the reference (an assembly and a sparse
+  /// Cholesky factorization). Scene key `solver: {refine_iterations: ...}`, 0 - 100.
+  int refine_iterations = 0;
 };
 
 /// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and

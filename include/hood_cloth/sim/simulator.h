@@ -92,8 +92,11 @@ struct GarmentStepReport {
   /// Newton: the solve's report. Network: energy (IncrementalPotential terms at the prediction,
   /// J), gradient_norm (J/m, free DOFs: how far the prediction is from the implicit step's
   /// optimum), seconds (wall time of the step's batched prediction, shared by its garments) and
-  /// converged (true); iterations 0. With network.report_energy false, energy and gradient_norm
-  /// are not computed (energy_reported false) unless the fallback ran Newton's step.
+  /// converged (true); iterations 0. With network.refine_iterations, the report of those Newton
+  /// iterations from the network's step (energy and gradient at the refined step; seconds the
+  /// prediction's and theirs; converged true: they stop at the count by design). With
+  /// network.report_energy false and no refinement, energy and gradient_norm are not computed
+  /// (energy_reported false) unless the fallback ran Newton's step.
   NewtonReport newton;
   bool energy_reported = true;  ///< newton.energy and newton.gradient_norm hold this step's values
   double max_penetration = 0;   ///< m, deepest garment vertex inside the body (>= 0)
@@ -172,7 +175,8 @@ class Simulator {
   struct GarmentWork {
     std::unique_ptr<IncrementalPotential> potential;
     NewtonSolver solver;
-    StepInputs inputs;  // of the current step (the potential points into them)
+    NewtonSolver refine;  // network solver: config.network.refine_iterations from its step
+    StepInputs inputs;    // of the current step (the potential points into them)
     Points x_next, pin_targets;
   };
   std::vector<GarmentWork> work_;

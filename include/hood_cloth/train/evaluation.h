@@ -7,7 +7,9 @@
 // the RMS distance to x* (mm) over the free vertices.
 // Rollouts of `rollout_frames` frames from rest: frames with non-finite positions, share of
 // vertex-frames inside the body, maximum edge strain, RMS distance to the Newton rollout after
-// the compare frames. Baselines: coasting, and one Newton iteration per step.
+// the compare frames. Baselines: coasting, and one Newton iteration per step. Both measures also
+// for "network_newton_1": one Newton iteration started from the network's step instead of from
+// coasting (the network as the reference solver's initial guess).
 #pragma once
 
 #include <iosfwd>
