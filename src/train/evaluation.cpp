@@ -33,12 +33,6 @@ double percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
-Points coast(const Sequence& s) {
-  Points x = 2.0 * s.x_curr() - s.x_prev();
-  s.potential().apply_pins(x);
-  return x;
-}
-
 using Method = std::function<Points(Sequence&)>;
 
 // Mean of a - b over the free vertices (m): a systematic offset, which the RMS alone does not
@@ -112,6 +106,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::map<std::string, std::pair<double, int>> sq;
       std::vector<std::string> one_step_methods{"network", "coasting"};
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
+      one_step_methods.push_back("network_newton_1");
       std::map<std::string, std::vector<double>> step_ms;
       RolloutStats newton_stats;
       newton_stats.method = "newton";
@@ -126,12 +121,12 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           inside +=
               count_inside(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
           vertex_frames += static_cast<double>(ref.x_curr().rows());
-          Points x = coast(ref);
+          Points x = ref.coasting_step();
           newton.solve(ref.potential(), ref.step_inputs(), x);
           if (std::find(sample_frames.begin(), sample_frames.end(), k) != sample_frames.end()) {
             const IncrementalPotential& pot = ref.potential();
             const double e_star = pot.value(x);
-            const Points x_in = coast(ref);
+            const Points x_in = ref.coasting_step();
             const double denom = pot.value(x_in) - e_star;
             std::map<std::string, Points> candidates{{"coasting", x_in}};
             step_ms["coasting"].push_back(0.0);
@@ -152,6 +147,13 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
             for (auto& [name, solver] : truncated) {
               timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
             }
+            // The network's step as Newton's starting point: one iteration from it.
+            timed("network_newton_1", [&](Points& y) {
+              std::vector<Points> out;
+              engine.predict({ref.graph_input()}, &out);
+              y = out.front();
+              newton1.solve(pot, ref.step_inputs(), y);
+            });
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
               double r = kNaN;
@@ -197,10 +199,16 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       // Rollouts of the network and the baselines from the same start.
       const std::vector<std::pair<std::string, Method>> methods{
           {"network", [&](Sequence& s) { return predictor.predict({s.graph_input()}).front(); }},
-          {"coasting", [](Sequence& s) { return coast(s); }},
-          {"newton_1", [&](Sequence& s) {
-             Points x = coast(s);
+          {"coasting", [](Sequence& s) { return s.coasting_step(); }},
+          {"newton_1",
+           [&](Sequence& s) {
+             Points x = s.coasting_step();
              newton1.solve(s.potential(), s.step_inputs(), x);
+             return x;
+           }},
+          {"network_newton_1", [&](Sequence& s) {
+             Points x = predictor.predict({s.graph_input()}).front();
+             if (x.allFinite()) newton1.solve(s.potential(), s.step_inputs(), x);
              return x;
            }}};
       for (const auto& [name, method] : methods) {
