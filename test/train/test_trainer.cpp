@@ -6,6 +6,8 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "../common/temp_dir.h"
 #include "hood_cloth/assets/mannequin.h"
@@ -36,6 +38,17 @@ training:
 )",
                                      "tiny");
   return c;
+}
+
+// A log.csv row with its wall-time cell ("seconds", the 14th column) removed.
+std::string without_seconds(const std::string& row) {
+  std::vector<std::string> cells;
+  std::stringstream ss(row);
+  for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+  if (cells.size() > 13) cells.erase(cells.begin() + 13);
+  std::string out;
+  for (const std::string& c : cells) out += c + ",";
+  return out;
 }
 
 TEST(TrainConfig, DefaultFileLoadsAndRoundTrips) {
@@ -463,9 +476,8 @@ TEST(Trainer, ResumeReproducesAnUninterruptedRun) {
   std::string sa, sb;
   int rows = 0;
   while (std::getline(la, sa) && std::getline(lb, sb)) {
-    // Energies identical; only the wall-time column may differ.
-    EXPECT_EQ(sa.substr(0, sa.rfind(',', sa.rfind(',') - 1)),
-              sb.substr(0, sb.rfind(',', sb.rfind(',') - 1)));
+    // Energies identical; only the wall-time column ("seconds") may differ.
+    EXPECT_EQ(without_seconds(sa), without_seconds(sb));
     ++rows;
   }
   EXPECT_EQ(rows, 9);
