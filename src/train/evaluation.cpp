@@ -152,7 +152,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               std::vector<Points> out;
               engine.predict({ref.graph_input()}, &out);
               y = out.front();
-              newton1.solve(pot, ref.step_inputs(), y);
+              if (y.allFinite()) newton1.solve(pot, ref.step_inputs(), y);  // else r is NaN
             });
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {

@@ -72,8 +72,9 @@ struct NetworkSolverConfig {
   /// Newton iterations run from the network's step on the same incremental potential (the
   /// network as the reference solver's initial guess; solver.max_line_search and the tolerances
   /// apply, contacts are not refreshed): 0, the default, publishes the network's step itself.
-  /// Each iteration costs about one Newton iteration of the reference (an assembly and a sparse
-  /// Cholesky factorization). Scene key `solver: {refine_iterations: ...}`, 0 - 100.
+  /// Each iteration costs an assembly and one or two sparse Cholesky factorizations (the exact
+  /// Hessian first, the projected one where it is not positive definite): measured, about twice
+  /// a reference iteration from coasting. Scene key `solver: {refine_iterations: ...}`, 0 - 100.
   int refine_iterations = 0;
 };
 
