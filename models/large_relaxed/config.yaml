@@ -37,6 +37,8 @@ data:
   relaxed_start_probability: 0.5
   relaxed_trajectories: 8
   relaxed_frames: 40
+  network_start_probability: 0
+  network_start_max_steps: 8
   skinning_neighbors: 8
   skinning_smoothing: 150
 training:
