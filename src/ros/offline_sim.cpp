@@ -222,8 +222,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   summary["wall_seconds"] = wall;
   int failures = 0;
   const int refine = network ? config.network.refine_iterations : 0;
-  if (network) summary["refine_iterations"] = refine;
   if (network) {
+    summary["refine_iterations"] = refine;
     fmt::print(
         "solver network: {} ({} engine thread(s), {} kernels{}); ms/step is the batch's "
         "prediction{}\n",

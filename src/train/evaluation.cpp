@@ -147,13 +147,13 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
             for (auto& [name, solver] : truncated) {
               timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
             }
-            // The network's step as Newton's starting point: one iteration from it.
+            // The network's step as Newton's starting point: one iteration from the prediction
+            // above, timed as the prediction's time plus the iteration's.
             timed("network_newton_1", [&](Points& y) {
-              std::vector<Points> out;
-              engine.predict({ref.graph_input()}, &out);
-              y = out.front();
+              y = candidates.at("network");
               if (y.allFinite()) newton1.solve(pot, ref.step_inputs(), y);  // else r is NaN
             });
+            step_ms["network_newton_1"].back() += step_ms["network"].back();
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
               double r = kNaN;
