@@ -117,3 +117,4 @@ evaluation:                     # hood_eval
   rollout_frames: 300
   compare_frames: [1, 10, 30]
   one_step_samples: 20
+  refine_iterations: [1]        # network_newton_K: K Newton iterations from the network's step

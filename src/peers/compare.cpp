@@ -217,15 +217,18 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
       for (const NetworkRun& run : options.networks) {
         if (run.model == nullptr)
           throw Error("compare_case: network '" + run.label + "' has no scene");
-        MethodResult rn = fresh(run.label.empty() ? "network" : "network:" + run.label);
+        MethodResult rn =
+            fresh(run.label.empty() || run.label.front() == '+' ? "network" + run.label
+                                                                : "network:" + run.label);
         const SceneModel& net = *run.model;
         SceneState state;
         roll_out(net, rn, nullptr, state);
         rn.note = fmt::format(
-            "hood_cloth network {} on the InferenceEngine ({} thread(s)), fallback guard {}: {} "
-            "of {} steps replaced by Newton's",
+            "hood_cloth network {} on the InferenceEngine ({} thread(s)), {} Newton "
+            "iteration(s) from its step, fallback guard {}: {} of {} steps replaced by Newton's",
             net.config.network.weights, net.config.network.threads,
-            net.config.fallback.enabled ? "on" : "off", state.fallback_steps[g], n);
+            net.config.network.refine_iterations, net.config.fallback.enabled ? "on" : "off",
+            state.fallback_steps[g], n);
         say(fmt::format("{}: {}: {}", c.garment, rn.method, rn.note));
         c.methods.push_back(rn);
       }
@@ -427,6 +430,28 @@ std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entr
   return out;
 }
 
+std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
+    const SceneConfig& config, const std::vector<NetworkWeights>& weights,
+    const std::vector<int>& refine_iterations, const std::string& base_dir) {
+  std::vector<int> refine{0};
+  for (int k : refine_iterations) {
+    if (k < 1 || k > 100) {
+      throw Error(fmt::format("hood_peers --refine-iterations: {} is not in [1, 100]", k));
+    }
+    refine.push_back(k);
+  }
+  std::vector<std::pair<std::string, SceneConfig>> out;
+  for (int k : refine) {
+    for (const NetworkWeights& w : weights) {
+      SceneConfig net = config;
+      override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
+      net.network.refine_iterations = k;
+      out.emplace_back(k == 0 ? w.label : fmt::format("{}+newton{}", w.label, k), std::move(net));
+    }
+  }
+  return out;
+}
+
 int run_peers_command(const PeersCommandOptions& options) {
   if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
   CompareOptions co;
@@ -449,12 +474,11 @@ int run_peers_command(const PeersCommandOptions& options) {
     co.networks.clear();
     if (std::find(options.methods.begin(), options.methods.end(), "network") !=
         options.methods.end()) {
-      for (const NetworkWeights& w : weights) {
-        SceneConfig net = config;
-        override_solver(net, "network", w.path, std::filesystem::current_path().string(),
-                        "hood_peers --weights");
+      for (const auto& [label, net] :
+           network_run_scenes(config, weights, options.refine_iterations,
+                              std::filesystem::current_path().string())) {
         networks.push_back(std::make_unique<SceneModel>(SceneModel::build(net)));
-        co.networks.push_back({w.label, networks.back().get()});
+        co.networks.push_back({label, networks.back().get()});
       }
     }
     SceneMotion inputs(model, motion);

@@ -2,6 +2,7 @@
 // held-out garment (one-step energy ratio, rollouts, baselines). Prints a table, writes JSON.
 //   hood_eval --config config/train/default.yaml --model out/train/model.safetensors
 //             [--output eval.json] [--csv one_step.csv] [--frames 300] [--garments cape,skirt]
+//             [--refine-iterations 1,3]
 #include <CLI/CLI.hpp>
 
 #include <fstream>
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   std::string config_path, model_path, output, csv;
   int frames = 0;
   std::vector<std::string> garments;
+  std::vector<int> refine_iterations;
   app.add_option("--config", config_path, "training configuration (YAML; its evaluation keys)")
       ->required();
   app.add_option("--model", model_path, "model file written by hood_train")->required();
@@ -25,11 +27,16 @@ int main(int argc, char** argv) {
   app.add_option("--frames", frames, "rollout frames (default: the config's)");
   app.add_option("--garments", garments, "garments to evaluate (default: the config's)")
       ->delimiter(',');
+  app.add_option("--refine-iterations", refine_iterations,
+                 "Newton iterations from the network's step, one method each (network_newton_K; "
+                 "default: the config's)")
+      ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   try {
     hood_cloth::TrainConfig config = hood_cloth::TrainConfig::load(config_path);
     if (frames > 0) config.eval.rollout_frames = frames;
     if (!garments.empty()) config.eval.garments = garments;
+    if (!refine_iterations.empty()) config.eval.refine_iterations = refine_iterations;
     for (int& f : config.eval.compare_frames) f = std::min(f, config.eval.rollout_frames);
     config.validate();
     const hood_cloth::EvalResult result =

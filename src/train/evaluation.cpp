@@ -70,7 +70,13 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
     o.max_iterations = k;
     truncated.emplace_back(fmt::format("newton_{}", k), NewtonSolver(o));
   }
-  NewtonSolver& newton1 = truncated.front().second;
+  // K Newton iterations from the network's step, one solver per K.
+  std::vector<std::pair<std::string, NewtonSolver>> refiners;
+  for (int k : config.eval.refine_iterations) {
+    NewtonOptions o;
+    o.max_iterations = k;
+    refiners.emplace_back(fmt::format("network_newton_{}", k), NewtonSolver(o));
+  }
   // The product's runtime (parity with the libtorch network: test_train EngineParity).
   InferenceEngine engine(model);
 
@@ -106,7 +112,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::map<std::string, std::pair<double, int>> sq;
       std::vector<std::string> one_step_methods{"network", "coasting"};
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
-      one_step_methods.push_back("network_newton_1");
+      for (const auto& r : refiners) one_step_methods.push_back(r.first);
       std::map<std::string, std::vector<double>> step_ms;
       RolloutStats newton_stats;
       newton_stats.method = "newton";
@@ -118,9 +124,12 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         const auto t0 = std::chrono::steady_clock::now();
         for (int k = 0; k < frames; ++k) {
           ref.prepare_step();
-          inside +=
+          const double in_frame =
               count_inside(ref.x_curr(), ref.body_bvh(), config.physics.contact_search_radius);
+          inside += in_frame;
           vertex_frames += static_cast<double>(ref.x_curr().rows());
+          newton_stats.max_inside_share = std::max(
+              newton_stats.max_inside_share, in_frame / static_cast<double>(ref.x_curr().rows()));
           Points x = ref.coasting_step();
           newton.solve(ref.potential(), ref.step_inputs(), x);
           if (std::find(sample_frames.begin(), sample_frames.end(), k) != sample_frames.end()) {
@@ -147,13 +156,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
             for (auto& [name, solver] : truncated) {
               timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
             }
-            // The network's step as Newton's starting point: one iteration from the prediction
-            // above, timed as the prediction's time plus the iteration's.
-            timed("network_newton_1", [&](Points& y) {
-              y = candidates.at("network");
-              if (y.allFinite()) newton1.solve(pot, ref.step_inputs(), y);  // else r is NaN
-            });
-            step_ms["network_newton_1"].back() += step_ms["network"].back();
+            // The network's step as Newton's starting point: K iterations from the prediction
+            // above, timed as the prediction's time plus the iterations'.
+            for (auto& [name, solver] : refiners) {
+              timed(name, [&](Points& y) {
+                y = candidates.at("network");
+                if (y.allFinite()) solver.solve(pot, ref.step_inputs(), y);  // else r is NaN
+              });
+              step_ms[name].back() += step_ms["network"].back();
+            }
             std::string line = fmt::format("  frame {:>4}: E(coast) - E* = {:.3e} J", k, denom);
             for (const auto& [name, xc] : candidates) {
               double r = kNaN;
@@ -196,21 +207,28 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         c.one_step.push_back(s);
       }
 
-      // Rollouts of the network and the baselines from the same start.
-      const std::vector<std::pair<std::string, Method>> methods{
-          {"network", [&](Sequence& s) { return predictor.predict({s.graph_input()}).front(); }},
-          {"coasting", [](Sequence& s) { return s.coasting_step(); }},
-          {"newton_1",
-           [&](Sequence& s) {
-             Points x = s.coasting_step();
-             newton1.solve(s.potential(), s.step_inputs(), x);
-             return x;
-           }},
-          {"network_newton_1", [&](Sequence& s) {
-             Points x = predictor.predict({s.graph_input()}).front();
-             if (x.allFinite()) newton1.solve(s.potential(), s.step_inputs(), x);
-             return x;
-           }}};
+      // Rollouts of the network and the baselines from the same start: Newton stopped after K
+      // iterations from coasting (newton_K) and from the network's step (network_newton_K; a
+      // non-finite prediction is returned as it is).
+      const Method network = [&](Sequence& s) {
+        return predictor.predict({s.graph_input()}).front();
+      };
+      const Method coasting = [](Sequence& s) { return s.coasting_step(); };
+      const auto truncated_from = [](NewtonSolver* solver, Method first) -> Method {
+        return [solver, first](Sequence& s) {
+          Points x = first(s);
+          if (x.allFinite()) solver->solve(s.potential(), s.step_inputs(), x);
+          return x;
+        };
+      };
+      std::vector<std::pair<std::string, Method>> methods{{"network", network},
+                                                          {"coasting", coasting}};
+      for (auto& [name, solver] : truncated) {
+        methods.emplace_back(name, truncated_from(&solver, coasting));
+      }
+      for (auto& [name, solver] : refiners) {
+        methods.emplace_back(name, truncated_from(&solver, network));
+      }
       for (const auto& [name, method] : methods) {
         say(fmt::format("{} on {}: {} rollout", c.garment, c.motion, name));
         RolloutStats r;
@@ -228,8 +246,12 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           } catch (const PhysicsError&) {
             break;  // non-finite state
           }
-          in += count_inside(seq.x_curr(), seq.body_bvh(), config.physics.contact_search_radius);
+          const double in_frame =
+              count_inside(seq.x_curr(), seq.body_bvh(), config.physics.contact_search_radius);
+          in += in_frame;
           vf += static_cast<double>(seq.x_curr().rows());
+          r.max_inside_share =
+              std::max(r.max_inside_share, in_frame / static_cast<double>(seq.x_curr().rows()));
           const Points x = method(seq);
           if (!x.allFinite()) break;
           r.max_edge_strain = std::max(r.max_edge_strain, max_edge_strain(seq.cloth(), x));
@@ -327,6 +349,7 @@ std::string eval_json(const EvalResult& r) {
       jc["rollout"][s.method] = {{"frames", s.frames},
                                  {"nonfinite_frames", s.nonfinite_frames},
                                  {"inside_share", s.inside_share},
+                                 {"max_inside_share", s.max_inside_share},
                                  {"max_edge_strain", s.max_edge_strain},
                                  {"rms_to_newton_mm", rms},
                                  {"seconds_per_frame", s.seconds_per_frame}};
@@ -361,17 +384,18 @@ std::string eval_table(const EvalResult& r) {
                          num(s.median_r, 4), num(s.p90_r, 4), num(s.rms_mm, 3), s.samples,
                          num(s.median_ms, 2));
     }
-    std::string head = fmt::format("  rollout ({} frames)         {:>8} {:>9} {:>10}",
+    std::string head = fmt::format("  rollout ({} frames)         {:>8} {:>9} {:>9} {:>10}",
                                    c.rollouts.empty() ? 0 : c.rollouts.front().frames, "NaN fr",
-                                   "inside %", "max strain");
+                                   "inside %", "max in %", "max strain");
     if (!c.rollouts.empty()) {
       for (int f : c.rollouts.front().compare_frames)
         head += fmt::format(" {:>9}", fmt::format("mm@{}", f));
     }
     out += head + fmt::format(" {:>9}\n", "s/frame");
     for (const RolloutStats& s : c.rollouts) {
-      std::string line = fmt::format("    {:<26} {:>8} {:>9} {:>10}", s.method, s.nonfinite_frames,
-                                     num(100 * s.inside_share, 3), num(s.max_edge_strain, 4));
+      std::string line = fmt::format("    {:<26} {:>8} {:>9} {:>9} {:>10}", s.method,
+                                     s.nonfinite_frames, num(100 * s.inside_share, 3),
+                                     num(100 * s.max_inside_share, 2), num(s.max_edge_strain, 4));
       for (double v : s.rms_to_newton_mm) line += fmt::format(" {:>9}", num(v, 2));
       out += line + fmt::format(" {:>9}\n", num(s.seconds_per_frame, 4));
     }

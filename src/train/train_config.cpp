@@ -214,6 +214,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   ev.get("rollout_frames", &c.eval.rollout_frames);
   ev.get("compare_frames", &c.eval.compare_frames);
   ev.get("one_step_samples", &c.eval.one_step_samples);
+  ev.get("refine_iterations", &c.eval.refine_iterations);
   ev.finish();
   top.finish();
 
@@ -293,6 +294,13 @@ void TrainConfig::validate() const {
           f, "training.collision_weight values must be finite and >= 0");
   require(eval.rollout_frames >= 1, f, "evaluation.rollout_frames must be >= 1");
   require(eval.one_step_samples >= 1, f, "evaluation.one_step_samples must be >= 1");
+  for (size_t i = 0; i < eval.refine_iterations.size(); ++i) {
+    const int k = eval.refine_iterations[i];
+    require(k >= 1 && k <= 100, f,
+            fmt::format("evaluation.refine_iterations: {} is outside [1, 100]", k));
+    require(std::count(eval.refine_iterations.begin(), eval.refine_iterations.begin() + i, k) == 0,
+            f, fmt::format("evaluation.refine_iterations: {} appears twice", k));
+  }
   for (int k : eval.compare_frames) {
     require(k >= 1 && k <= eval.rollout_frames, f,
             fmt::format("evaluation.compare_frames: {} is outside [1, rollout_frames]", k));
@@ -383,6 +391,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "rollout_frames" << YAML::Value << eval.rollout_frames;
   out << YAML::Key << "compare_frames" << YAML::Value << YAML::Flow << eval.compare_frames;
   out << YAML::Key << "one_step_samples" << YAML::Value << eval.one_step_samples;
+  out << YAML::Key << "refine_iterations" << YAML::Value << YAML::Flow << eval.refine_iterations;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

@@ -300,23 +300,56 @@ TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
   o.frames = 2;
   o.compare_frames = {1};
   o.methods = {"newton", "network"};
-  for (const NetworkWeights& n : w) {
-    SceneConfig c = config;
-    override_solver(c, "network", n.path, HOOD_SOURCE_DIR, "test");
-    nets.push_back(std::make_unique<SceneModel>(SceneModel::build(c)));
-    o.networks.push_back({n.label, nets.back().get()});
+  // Each model alone, then each with one Newton iteration from its step.
+  for (const auto& [label, scene] : network_run_scenes(config, w, {1}, HOOD_SOURCE_DIR)) {
+    nets.push_back(std::make_unique<SceneModel>(SceneModel::build(scene)));
+    o.networks.push_back({label, nets.back().get()});
   }
+  ASSERT_EQ(o.networks.size(), 4u);
+  EXPECT_EQ(nets[0]->config.network.refine_iterations, 0);
+  EXPECT_EQ(nets[3]->config.network.refine_iterations, 1);
   const CaseResult c = compare_case(model, 0, std::vector<BodyFrame>(3, rest_frame(model)), o);
-  ASSERT_EQ(c.methods.size(), 3u);
+  ASSERT_EQ(c.methods.size(), 5u);
   EXPECT_EQ(c.methods[1].method, "network:default");
   EXPECT_EQ(c.methods[2].method, "network:tiny");
-  for (size_t i = 1; i < 3; ++i) {
+  EXPECT_EQ(c.methods[3].method, "network:default+newton1");
+  EXPECT_EQ(c.methods[4].method, "network:tiny+newton1");
+  for (size_t i = 1; i < 5; ++i) {
     EXPECT_EQ(c.methods[i].frames, 2);
-    EXPECT_NE(c.methods[i].note.find(w[i - 1].path), std::string::npos) << c.methods[i].note;
+    EXPECT_NE(c.methods[i].note.find(w[(i - 1) % 2].path), std::string::npos) << c.methods[i].note;
+    EXPECT_NE(c.methods[i].note.find(i < 3 ? "0 Newton iteration" : "1 Newton iteration"),
+              std::string::npos)
+        << c.methods[i].note;
     EXPECT_GT(c.methods[i].rms_mm.back(), 0.0);  // a network step is not Newton's
   }
-  // The two models differ, so do their rollouts.
+  // The two models differ, so do their rollouts, and the iteration changes each one's.
   EXPECT_NE(c.methods[1].rms_mm.back(), c.methods[2].rms_mm.back());
+  EXPECT_NE(c.methods[1].rms_mm.back(), c.methods[3].rms_mm.back());
+  EXPECT_NE(c.methods[2].rms_mm.back(), c.methods[4].rms_mm.back());
+  // One model keeps "network", its refined run "network+newtonK"; K must be in [1, 100].
+  const std::vector<NetworkWeights> one =
+      network_weights({HOOD_SOURCE_DIR "/models/default/model.safetensors"});
+  const auto single = network_run_scenes(config, one, {2}, HOOD_SOURCE_DIR);
+  ASSERT_EQ(single.size(), 2u);
+  EXPECT_EQ(single[0].first, "");
+  EXPECT_EQ(single[1].first, "+newton2");
+  EXPECT_EQ(single[1].second.network.refine_iterations, 2);
+  {
+    CompareOptions so = o;
+    std::vector<std::unique_ptr<SceneModel>> single_nets;
+    so.networks.clear();
+    for (const auto& [label, scene] : single) {
+      single_nets.push_back(std::make_unique<SceneModel>(SceneModel::build(scene)));
+      so.networks.push_back({label, single_nets.back().get()});
+    }
+    so.frames = 1;
+    const CaseResult sc = compare_case(model, 0, std::vector<BodyFrame>(2, rest_frame(model)), so);
+    ASSERT_EQ(sc.methods.size(), 3u);
+    EXPECT_EQ(sc.methods[1].method, "network");
+    EXPECT_EQ(sc.methods[2].method, "network+newton2");
+  }
+  EXPECT_THROW(network_run_scenes(config, one, {0}, HOOD_SOURCE_DIR), Error);
+  EXPECT_THROW(network_run_scenes(config, one, {101}, HOOD_SOURCE_DIR), Error);
   // The table's columns stay aligned past the longest method name: the second column (ms per
   // frame) ends at the same place on the header and on every method's line.
   std::istringstream table(compare_table({c}));
@@ -328,7 +361,7 @@ TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
     const size_t second = line.find_first_not_of(' ', gap);
     ends.push_back(line.find(' ', second));
   }
-  ASSERT_EQ(ends.size(), 4u);  // header, newton, two networks
+  ASSERT_EQ(ends.size(), 6u);  // header, newton, four network runs
   for (size_t e : ends) EXPECT_EQ(e, ends.front());
 
   // One model keeps the method name of earlier results; bad entries name the entry.

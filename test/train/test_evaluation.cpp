@@ -32,7 +32,12 @@ training:
   checkpoint_every: 1000
   log_every: 1000
   plot_every: 1000
-evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_step_samples: 2}
+evaluation:
+  garments: [cape]
+  rollout_frames: 4
+  compare_frames: [1, 4]
+  one_step_samples: 2
+  refine_iterations: [1, 3]
 )",
                                      "tiny");
   TrainOptions o;
@@ -47,7 +52,7 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
     std::map<std::string, OneStepStats> by;
     for (const OneStepStats& s : e.one_step) by[s.method] = s;
     for (const char* m : {"network", "coasting", "newton_1", "newton_2", "newton_3", "newton_5",
-                          "network_newton_1"}) {
+                          "network_newton_1", "network_newton_3"}) {
       ASSERT_TRUE(by.count(m)) << m;
       EXPECT_EQ(by[m].samples, 2) << m;
       EXPECT_GE(by[m].median_ms, 0.0) << m;
@@ -65,12 +70,20 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
     const std::vector<double>& refined_r = by["network_newton_1"].sample_r;
     ASSERT_EQ(refined_r.size(), net_r.size());
     for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined_r[i], net_r[i] + 1e-9) << i;
+    // Nor do two more (the same line search from a better start).
+    const std::vector<double>& refined3_r = by["network_newton_3"].sample_r;
+    ASSERT_EQ(refined3_r.size(), net_r.size());
+    for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined3_r[i], refined_r[i] + 1e-9) << i;
     std::set<std::string> rollouts;
     for (const RolloutStats& s : e.rollouts) rollouts.insert(s.method);
-    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "coasting", "newton_1",
-                                               "network_newton_1", "newton"}));
+    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "coasting", "newton_1", "newton_2",
+                                               "newton_3", "newton_5", "network_newton_1",
+                                               "network_newton_3", "newton"}));
     for (const RolloutStats& s : e.rollouts) {
       EXPECT_EQ(s.frames, 4) << s.method;
+      // The worst frame holds at least the mean share of vertices inside, at most all of them.
+      EXPECT_GE(s.max_inside_share, s.inside_share) << s.method;
+      EXPECT_LE(s.max_inside_share, 1.0) << s.method;
       if (s.method == "newton") {
         EXPECT_EQ(s.nonfinite_frames, 0);
       }
@@ -79,8 +92,9 @@ evaluation: {garments: [cape], rollout_frames: 4, compare_frames: [1, 4], one_st
   EXPECT_NE(log.str().find("frame"), std::string::npos);  // the per-sample lines
   const nlohmann::json j = nlohmann::json::parse(eval_json(r));
   EXPECT_TRUE(j["cases"][0]["one_step"]["newton_3"].contains("median_ms"));
+  EXPECT_TRUE(j["cases"][0]["rollout"]["network_newton_3"].contains("max_inside_share"));
   const std::string csv = eval_one_step_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 7 * r.cases.size()));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 8 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
   // Every sample with an r also has its energy at stake, and the split counts them all.

@@ -80,6 +80,8 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("physics: {thickness: -1}", "thickness");
   expect("data: {garments: []}", "at least one garment");
   expect("evaluation: {compare_frames: [400]}", "compare_frames");
+  expect("evaluation: {refine_iterations: [0]}", "refine_iterations: 0 is outside [1, 100]");
+  expect("evaluation: {refine_iterations: [2, 2]}", "refine_iterations: 2 appears twice");
   expect("network: [1, 2]", "'network' must be a map");
   expect("data: {rest_start_probability: 1.5}", "rest_start_probability must be in [0, 1]");
   expect("data: {moving_starts: false, rest_start_probability: 0.5}", "needs data.moving_starts");

@@ -5,6 +5,7 @@
 
 #include <iosfwd>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hood_cloth/peers/peer.h"
@@ -15,7 +16,9 @@ namespace hood_cloth::peers {
 
 /// One network model for the method "network" of compare_case().
 struct NetworkRun {
-  std::string label;                  ///< the method is "network:LABEL" ("network" when empty)
+  /// The method is "network:LABEL" ("network" when empty, "networkLABEL" when LABEL starts with
+  /// '+', as the refined runs of run_peers_command are named: "network+newton1").
+  std::string label;
   const SceneModel* model = nullptr;  ///< the scene with the network solver; not owned
 };
 
@@ -94,6 +97,10 @@ struct PeersCommandOptions {
   /// The network's models for "network", each "PATH" or "LABEL=PATH" (path or package://; the
   /// scene's solver keys otherwise). See network_weights().
   std::vector<std::string> weights{"package://hood_cloth/models/default/model.safetensors"};
+  /// For each model and each K here, one more run of it with the scene key
+  /// solver.refine_iterations = K (K Newton iterations from the network's step), labelled
+  /// "LABEL+newtonK". Each in [1, 100].
+  std::vector<int> refine_iterations;
   std::string output;   ///< prefix: writes OUTPUT.json, .csv, .txt and .png (the plot) ("" = none)
   std::string command;  ///< recorded in the JSON
   std::string machine;  ///< recorded in the JSON
@@ -111,6 +118,15 @@ struct NetworkWeights {
 /// in results written before several models could be given). Throws Error on an empty path or
 /// label, or two entries with the same label.
 std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entries);
+
+/// The scene of each network run of a comparison: `config` with the network solver on each
+/// model, then on each model with each K of `refine_iterations` (solver.refine_iterations = K),
+/// as (label for NetworkRun, scene). Labels: the model's, and "LABEL+newtonK". Relative model
+/// paths resolve against `base_dir`. Throws Error on a K outside [1, 100], and what
+/// override_solver throws on a bad model path.
+std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
+    const SceneConfig& config, const std::vector<NetworkWeights>& weights,
+    const std::vector<int>& refine_iterations, const std::string& base_dir);
 
 /// Runs the cases, prints the table, writes the files. Returns 0. Throws Error on bad input.
 int run_peers_command(const PeersCommandOptions& options);

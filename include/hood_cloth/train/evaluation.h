@@ -7,9 +7,11 @@
 // the RMS distance to x* (mm) over the free vertices.
 // Rollouts of `rollout_frames` frames from rest: frames with non-finite positions, share of
 // vertex-frames inside the body, maximum edge strain, RMS distance to the Newton rollout after
-// the compare frames. Baselines: coasting, and one Newton iteration per step. Both measures also
-// for "network_newton_1": one Newton iteration started from the network's step instead of from
-// coasting (the network as the reference solver's initial guess).
+// the compare frames, the largest share of vertices inside in one frame. Baselines: coasting, and
+// Newton stopped after 1, 2, 3 and 5 iterations per step. Both measures also
+// for "network_newton_K" (K from config.eval.refine_iterations): K Newton iterations started from
+// the network's step instead of from coasting (the network as the reference solver's initial
+// guess).
 #pragma once
 
 #include <iosfwd>
@@ -48,9 +50,10 @@ struct EnergySplit {
 struct RolloutStats {
   std::string method;
   int frames = 0;
-  int nonfinite_frames = 0;    ///< frames not reached because positions became non-finite
-  double inside_share = 0;     ///< vertex-frames with negative signed distance to the body
-  double max_edge_strain = 0;  ///< max over frames and mesh edges of |l / l_rest - 1|
+  int nonfinite_frames = 0;     ///< frames not reached because positions became non-finite
+  double inside_share = 0;      ///< vertex-frames with negative signed distance to the body
+  double max_inside_share = 0;  ///< the largest share of vertices inside the body in one frame
+  double max_edge_strain = 0;   ///< max over frames and mesh edges of |l / l_rest - 1|
   std::vector<int> compare_frames;
   std::vector<double> rms_to_newton_mm;  ///< per compare frame (NaN when not reached)
   double seconds_per_frame = 0;

@@ -46,6 +46,10 @@ struct EvalConfig {
   std::vector<int> compare_frames{1, 10, 30};
   /// One-step samples per (garment, motion): states of the Newton rollout, evenly spaced.
   int one_step_samples = 20;
+  /// Newton iterations started from the network's step ("network_newton_K", one-step and
+  /// rollout): the network as the reference solver's initial guess, as the scene key
+  /// solver.refine_iterations runs it. Each in [1, 100], no repeats; empty: none.
+  std::vector<int> refine_iterations{1};
 };
 
 /// Everything hood_train reads.
