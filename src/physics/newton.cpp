@@ -260,6 +260,7 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
         if (r >= 0) w.trial.row(v) += alpha * w.step.segment<3>(3 * r).transpose();
       }
       f_trial = potential.value(w.trial);
+      ++report.line_search_trials;
       if (!std::isfinite(f_trial)) continue;
       if (f_trial <= f + options_.armijo * alpha * slope) {
         accepted = true;
@@ -309,6 +310,7 @@ NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotenti
     total.projected_iterations += again.projected_iterations;
     total.hessian_shifts += again.hessian_shifts;
     total.factorizations += again.factorizations;
+    total.line_search_trials += again.line_search_trials;
     total.seconds += again.seconds;
     total.gradient_norm = again.gradient_norm;
     total.converged = again.converged;

@@ -114,6 +114,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
       for (const auto& r : refiners) one_step_methods.push_back(r.first);
       std::map<std::string, std::vector<double>> step_ms;
+      std::map<std::string, std::vector<NewtonReport>> step_reports;  // Newton methods
       RolloutStats newton_stats;
       newton_stats.method = "newton";
       newton_stats.frames = frames;
@@ -154,14 +155,18 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               y = out.front();
             });
             for (auto& [name, solver] : truncated) {
-              timed(name, [&](Points& y) { solver.solve(pot, ref.step_inputs(), y); });
+              timed(name, [&](Points& y) {
+                step_reports[name].push_back(solver.solve(pot, ref.step_inputs(), y));
+              });
             }
             // The network's step as Newton's starting point: K iterations from the prediction
             // above, timed as the prediction's time plus the iterations'.
             for (auto& [name, solver] : refiners) {
               timed(name, [&](Points& y) {
                 y = candidates.at("network");
-                if (y.allFinite()) solver.solve(pot, ref.step_inputs(), y);  // else r is NaN
+                if (y.allFinite()) {  // else r is NaN
+                  step_reports[name].push_back(solver.solve(pot, ref.step_inputs(), y));
+                }
               });
               step_ms[name].back() += step_ms["network"].back();
             }
@@ -202,6 +207,17 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         s.p90_r = percentile(ratios[name], 0.9);
         s.rms_mm = sq[name].second > 0 ? 1e3 * std::sqrt(sq[name].first / sq[name].second) : kNaN;
         s.median_ms = percentile(step_ms[name], 0.5);
+        if (const auto it = step_reports.find(name); it != step_reports.end()) {
+          const double count = static_cast<double>(it->second.size());
+          s.mean_iterations = s.mean_factorizations = s.mean_projected_iterations =
+              s.mean_line_search_trials = 0.0;
+          for (const NewtonReport& rep : it->second) {
+            s.mean_iterations += rep.iterations / count;
+            s.mean_factorizations += rep.factorizations / count;
+            s.mean_projected_iterations += rep.projected_iterations / count;
+            s.mean_line_search_trials += rep.line_search_trials / count;
+          }
+        }
         s.sample_r = ratios[name];
         s.sample_gap_j = gaps[name];
         c.one_step.push_back(s);
@@ -338,6 +354,10 @@ std::string eval_json(const EvalResult& r) {
                                   {"p90_r", s.p90_r},
                                   {"rms_mm", s.rms_mm},
                                   {"median_ms", s.median_ms},
+                                  {"mean_iterations", s.mean_iterations},
+                                  {"mean_factorizations", s.mean_factorizations},
+                                  {"mean_projected_iterations", s.mean_projected_iterations},
+                                  {"mean_line_search_trials", s.mean_line_search_trials},
                                   {"sample_r", s.sample_r},
                                   {"sample_gap_j", s.sample_gap_j}};
     }
@@ -377,12 +397,16 @@ std::string eval_table(const EvalResult& r) {
   for (const EvalCase& c : r.cases) {
     out += fmt::format("\n{} ({}) on {}\n", c.garment,
                        c.garment_held_out ? "held-out garment" : "training garment", c.motion);
-    out += fmt::format("  one step vs Newton optimum   {:>10} {:>10} {:>10} {:>8} {:>10}\n",
-                       "median r", "p90 r", "RMS mm", "samples", "ms/step");
+    out += fmt::format(
+        "  one step vs Newton optimum   {:>10} {:>10} {:>10} {:>8} {:>10} {:>6} {:>6} {:>6} "
+        "{:>6}\n",
+        "median r", "p90 r", "RMS mm", "samples", "ms/step", "iter", "fact", "proj", "ls");
     for (const OneStepStats& s : c.one_step) {
-      out += fmt::format("    {:<26} {:>10} {:>10} {:>10} {:>8} {:>10}\n", s.method,
-                         num(s.median_r, 4), num(s.p90_r, 4), num(s.rms_mm, 3), s.samples,
-                         num(s.median_ms, 2));
+      out +=
+          fmt::format("    {:<26} {:>10} {:>10} {:>10} {:>8} {:>10} {:>6} {:>6} {:>6} {:>6}\n",
+                      s.method, num(s.median_r, 4), num(s.p90_r, 4), num(s.rms_mm, 3), s.samples,
+                      num(s.median_ms, 2), num(s.mean_iterations, 2), num(s.mean_factorizations, 2),
+                      num(s.mean_projected_iterations, 2), num(s.mean_line_search_trials, 2));
     }
     std::string head = fmt::format("  rollout ({} frames)         {:>8} {:>9} {:>9} {:>10}",
                                    c.rollouts.empty() ? 0 : c.rollouts.front().frames, "NaN fr",
@@ -417,12 +441,15 @@ std::string eval_table(const EvalResult& r) {
 
 std::string eval_one_step_csv(const EvalResult& r) {
   std::string out =
-      "garment,garment_held_out,motion,method,samples,median_r,p90_r,rms_mm,median_ms\n";
+      "garment,garment_held_out,motion,method,samples,median_r,p90_r,rms_mm,median_ms,"
+      "mean_iterations,mean_factorizations,mean_projected_iterations,mean_line_search_trials\n";
   for (const EvalCase& c : r.cases) {
     for (const OneStepStats& s : c.one_step) {
-      out += fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g}\n", c.garment,
-                         c.garment_held_out ? 1 : 0, c.motion, s.method, s.samples, s.median_r,
-                         s.p90_r, s.rms_mm, s.median_ms);
+      out += fmt::format("{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n",
+                         c.garment, c.garment_held_out ? 1 : 0, c.motion, s.method, s.samples,
+                         s.median_r, s.p90_r, s.rms_mm, s.median_ms, s.mean_iterations,
+                         s.mean_factorizations, s.mean_projected_iterations,
+                         s.mean_line_search_trials);
     }
   }
   return out;

@@ -129,6 +129,7 @@ Points hang(const NewtonOptions& options, int steps, NewtonReport* last) {
     *last = solver.solve(*p->potential, in, x);
     EXPECT_TRUE(last->converged) << "step " << step;
     EXPECT_GE(last->factorizations, last->iterations);
+    EXPECT_GE(last->line_search_trials, last->iterations);  // one per accepted step at least
     p->x_prev.swap(p->x_curr);
     p->x_curr = x;
   }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -60,6 +61,16 @@ evaluation:
     }
     EXPECT_DOUBLE_EQ(by["coasting"].median_r, 1.0);
     EXPECT_GT(by["newton_1"].median_ms, 0.0);
+    // The solver's work per step: counted for the Newton methods only.
+    for (const char* m : {"network", "coasting"}) EXPECT_TRUE(std::isnan(by[m].mean_iterations));
+    for (const char* m : {"newton_1", "newton_3", "network_newton_1", "network_newton_3"}) {
+      const OneStepStats& n = by[m];
+      EXPECT_LE(n.mean_iterations, m[std::strlen(m) - 1] - '0') << m;
+      EXPECT_GE(n.mean_factorizations, n.mean_iterations) << m;
+      EXPECT_LE(n.mean_projected_iterations, n.mean_iterations) << m;
+      EXPECT_GE(n.mean_line_search_trials, n.mean_iterations) << m;
+    }
+    EXPECT_GT(by["newton_1"].mean_factorizations, 0.0);
     // More Newton iterations: closer to the optimum (each iteration decreases the energy).
     EXPECT_LE(by["newton_2"].median_r, by["newton_1"].median_r + 1e-9);
     EXPECT_LE(by["newton_5"].median_r, by["newton_2"].median_r + 1e-9);

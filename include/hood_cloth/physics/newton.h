@@ -58,8 +58,11 @@ struct NewtonReport {
   int projected_iterations = 0;  ///< iterations that used the PSD-projected Hessian
   int hessian_shifts = 0;        ///< factorizations that needed a diagonal shift
   int factorizations = 0;        ///< sparse Cholesky factorizations, failed ones included
-  int contact_rounds = 0;        ///< contact refresh rounds that added contacts and re-solved
-  int contacts_added = 0;        ///< contacts those rounds added
+  /// Potential values the line search computed (trial points), accepted ones included: one per
+  /// iteration when every full step is taken, more where it backtracks.
+  int line_search_trials = 0;
+  int contact_rounds = 0;  ///< contact refresh rounds that added contacts and re-solved
+  int contacts_added = 0;  ///< contacts those rounds added
 };
 
 /// Minimises the incremental potential over the free (non-pinned) vertices: Newton directions

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <iosfwd>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,13 @@ struct OneStepStats {
   /// Median wall time of the method's step on these states, ms (the network: InferenceEngine,
   /// graph building included; Newton: the solve; coasting: 0).
   double median_ms = 0;
+  /// Newton methods only (NaN otherwise): per step, the mean Newton iterations taken, sparse
+  /// Cholesky factorizations (a failed exact-Hessian attempt included), iterations on the
+  /// PSD-projected Hessian and line-search trial points: what makes one iteration dearer.
+  double mean_iterations = std::numeric_limits<double>::quiet_NaN();
+  double mean_factorizations = std::numeric_limits<double>::quiet_NaN();
+  double mean_projected_iterations = std::numeric_limits<double>::quiet_NaN();
+  double mean_line_search_trials = std::numeric_limits<double>::quiet_NaN();
   /// Per sample with a defined r, in frame order: r and the energy at stake of the step,
   /// E(x_inertial) - E(x*) (J).
   std::vector<double> sample_r, sample_gap_j;
