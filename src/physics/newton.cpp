@@ -293,6 +293,18 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
   return report;
 }
 
+void NewtonReport::add_counts(const NewtonReport& other) {
+  iterations += other.iterations;
+  line_search_failures += other.line_search_failures;
+  projected_iterations += other.projected_iterations;
+  hessian_shifts += other.hessian_shifts;
+  factorizations += other.factorizations;
+  line_search_trials += other.line_search_trials;
+  seconds += other.seconds;
+  contact_rounds += other.contact_rounds;
+  contacts_added += other.contacts_added;
+}
+
 NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotential& potential,
                                         const StepInputs& inputs, const TriangleBVH* bvh_next,
                                         Points& x) {
@@ -305,13 +317,7 @@ NewtonReport solve_with_contact_refresh(NewtonSolver& solver, IncrementalPotenti
     const int added = potential.add_contacts_at_next(x, *bvh_next);
     if (added == 0) break;
     const NewtonReport again = solver.solve(potential, inputs, x, first_tolerance);
-    total.iterations += again.iterations;
-    total.line_search_failures += again.line_search_failures;
-    total.projected_iterations += again.projected_iterations;
-    total.hessian_shifts += again.hessian_shifts;
-    total.factorizations += again.factorizations;
-    total.line_search_trials += again.line_search_trials;
-    total.seconds += again.seconds;
+    total.add_counts(again);
     total.gradient_norm = again.gradient_norm;
     total.converged = again.converged;
     total.energy = again.energy;

@@ -114,7 +114,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
       for (const auto& r : refiners) one_step_methods.push_back(r.first);
       std::map<std::string, std::vector<double>> step_ms;
-      std::map<std::string, std::vector<NewtonReport>> step_reports;  // Newton methods
+      std::map<std::string, std::pair<NewtonReport, int>> step_counts;  // Newton: sum, steps
       RolloutStats newton_stats;
       newton_stats.method = "newton";
       newton_stats.frames = frames;
@@ -154,9 +154,14 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               engine.predict({ref.graph_input()}, &out);
               y = out.front();
             });
+            const auto add_solver_work = [&](const std::string& name, const NewtonReport& report) {
+              auto& [sum, steps] = step_counts[name];
+              sum.add_counts(report);
+              ++steps;
+            };
             for (auto& [name, solver] : truncated) {
               timed(name, [&](Points& y) {
-                step_reports[name].push_back(solver.solve(pot, ref.step_inputs(), y));
+                add_solver_work(name, solver.solve(pot, ref.step_inputs(), y));
               });
             }
             // The network's step as Newton's starting point: K iterations from the prediction
@@ -165,7 +170,7 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               timed(name, [&](Points& y) {
                 y = candidates.at("network");
                 if (y.allFinite()) {  // else r is NaN
-                  step_reports[name].push_back(solver.solve(pot, ref.step_inputs(), y));
+                  add_solver_work(name, solver.solve(pot, ref.step_inputs(), y));
                 }
               });
               step_ms[name].back() += step_ms["network"].back();
@@ -207,16 +212,12 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         s.p90_r = percentile(ratios[name], 0.9);
         s.rms_mm = sq[name].second > 0 ? 1e3 * std::sqrt(sq[name].first / sq[name].second) : kNaN;
         s.median_ms = percentile(step_ms[name], 0.5);
-        if (const auto it = step_reports.find(name); it != step_reports.end()) {
-          const double count = static_cast<double>(it->second.size());
-          s.mean_iterations = s.mean_factorizations = s.mean_projected_iterations =
-              s.mean_line_search_trials = 0.0;
-          for (const NewtonReport& rep : it->second) {
-            s.mean_iterations += rep.iterations / count;
-            s.mean_factorizations += rep.factorizations / count;
-            s.mean_projected_iterations += rep.projected_iterations / count;
-            s.mean_line_search_trials += rep.line_search_trials / count;
-          }
+        if (const auto it = step_counts.find(name); it != step_counts.end()) {
+          const auto& [sum, steps] = it->second;
+          s.mean_iterations = static_cast<double>(sum.iterations) / steps;
+          s.mean_factorizations = static_cast<double>(sum.factorizations) / steps;
+          s.mean_projected_iterations = static_cast<double>(sum.projected_iterations) / steps;
+          s.mean_line_search_trials = static_cast<double>(sum.line_search_trials) / steps;
         }
         s.sample_r = ratios[name];
         s.sample_gap_j = gaps[name];

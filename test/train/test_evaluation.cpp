@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -63,9 +62,10 @@ evaluation:
     EXPECT_GT(by["newton_1"].median_ms, 0.0);
     // The solver's work per step: counted for the Newton methods only.
     for (const char* m : {"network", "coasting"}) EXPECT_TRUE(std::isnan(by[m].mean_iterations));
-    for (const char* m : {"newton_1", "newton_3", "network_newton_1", "network_newton_3"}) {
+    for (const auto& [m, cap] : std::vector<std::pair<std::string, int>>{
+             {"newton_1", 1}, {"newton_3", 3}, {"network_newton_1", 1}, {"network_newton_3", 3}}) {
       const OneStepStats& n = by[m];
-      EXPECT_LE(n.mean_iterations, m[std::strlen(m) - 1] - '0') << m;
+      EXPECT_LE(n.mean_iterations, cap) << m;
       EXPECT_GE(n.mean_factorizations, n.mean_iterations) << m;
       EXPECT_LE(n.mean_projected_iterations, n.mean_iterations) << m;
       EXPECT_GE(n.mean_line_search_trials, n.mean_iterations) << m;

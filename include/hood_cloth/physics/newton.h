@@ -63,6 +63,11 @@ struct NewtonReport {
   int line_search_trials = 0;
   int contact_rounds = 0;  ///< contact refresh rounds that added contacts and re-solved
   int contacts_added = 0;  ///< contacts those rounds added
+
+  /// Adds `other`'s counters and seconds to this report's (iterations, failures, projected
+  /// iterations, shifts, factorizations, line-search trials, seconds, contact rounds and
+  /// contacts); the residuals, convergence and energy stay this report's.
+  void add_counts(const NewtonReport& other);
 };
 
 /// Minimises the incremental potential over the free (non-pinned) vertices: Newton directions
