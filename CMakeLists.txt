@@ -83,7 +83,7 @@ hood_concern_library(spatial DEPS hood_cloth_mesh)
 hood_concern_library(body DEPS hood_cloth_mesh hood_cloth_spatial urdfdom::urdfdom_model yaml-cpp)
 hood_concern_library(assets DEPS hood_cloth_body hood_cloth_mesh)
 hood_concern_library(mocap DEPS hood_cloth_body hood_cloth_assets)
-hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial ${CHOLMOD_LIBRARY}
+hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial ${CHOLMOD_LIBRARY} ${CMAKE_DL_LIBS}
   SYSTEM_INCLUDES ${CHOLMOD_INCLUDE_DIR})
 hood_concern_library(graph DEPS hood_cloth_mesh hood_cloth_spatial)
 hood_concern_library(model DEPS hood_cloth_graph nlohmann_json::nlohmann_json)

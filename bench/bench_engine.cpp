@@ -11,8 +11,6 @@
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,6 +25,7 @@
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/mesh/topology.h"
 #include "hood_cloth/model/engine.h"
+#include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/sim/simulator.h"
 #include "hood_cloth/train/network.h"
@@ -223,18 +222,11 @@ void run_engine(benchmark::State& state, int c, int threads, const std::string& 
   state.counters["bf16"] = engine.stats().bf16 ? 1 : 0;
 }
 
-// libtorch's thread setting does not reach OpenBLAS's own pool (its matrix products): set that
-// pool through OpenBLAS too, so that "threads" is what both use. Returns whether it could.
-bool set_blas_threads(int threads) {
-  using SetThreads = void (*)(int);
-  const auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  if (set != nullptr) set(threads);
-  return set != nullptr;
-}
-
 void run_libtorch(benchmark::State& state, int c, int threads) {
   Context& ctx = Context::get();
   configure_torch_runtime(threads);
+  // libtorch's thread setting does not reach OpenBLAS's own pool (its matrix products): set that
+  // pool too, so that "threads" is what both use.
   state.counters["blas_threads_set"] = set_blas_threads(threads) ? 1 : 0;
   NetworkPredictor predictor(ctx.model);
   const std::vector<GarmentStepInput> inputs{ctx.input(c)};

@@ -16,6 +16,7 @@
 
 #include "hood_cloth/core/report.h"
 #include "hood_cloth/mesh/mesh.h"
+#include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/viz/plot.h"
 
@@ -275,9 +276,10 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
 }
 
 std::string compare_json(const std::vector<CaseResult>& cases, const std::string& command,
-                         const std::string& machine) {
+                         const std::string& machine, const nlohmann::json& blas) {
   nlohmann::json out;
   out["run"] = {{"command", command}, {"machine", machine}};
+  if (!blas.is_null()) out["run"]["blas"] = blas;
   out["cases"] = nlohmann::json::array();
   for (const CaseResult& c : cases) {
     nlohmann::json jc = {
@@ -454,6 +456,12 @@ std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
 
 int run_peers_command(const PeersCommandOptions& options) {
   if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
+  if (options.blas_threads < 1) throw Error("hood_peers: --blas-threads must be >= 1");
+  if (!set_blas_threads(options.blas_threads)) {
+    std::cerr << "hood_peers: the BLAS is not OpenBLAS; --blas-threads has no effect\n";
+  }
+  const BlasRuntime blas = blas_runtime();
+  std::cerr << "[hood_peers] " << describe(blas) << "\n";
   CompareOptions co;
   co.frames = options.frames;
   co.methods = options.methods;
@@ -503,9 +511,11 @@ int run_peers_command(const PeersCommandOptions& options) {
     const auto write = [&](const std::string& ext, const std::string& text) {
       report::write_output(options.output, ext, text, "hood_peers");
     };
-    write(".json", compare_json(results, options.command, options.machine));
+    write(".json", compare_json(results, options.command, options.machine, to_json(blas)));
     write(".csv", compare_csv(results));
-    write(".txt", fmt::format("$ {}\n# {}\n\n", options.command, options.machine) + table);
+    write(".txt",
+          fmt::format("$ {}\n# {}\n# {}\n\n", options.command, options.machine, describe(blas)) +
+              table);
     write_plot_png(options.output + ".png", compare_plot(results), 3, 460, 300);
   }
   return 0;

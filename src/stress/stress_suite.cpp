@@ -17,6 +17,7 @@
 #include <tuple>
 
 #include "hood_cloth/core/report.h"
+#include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/ros/scene_edit.h"
 #include "hood_cloth/ros/scene_motion.h"
@@ -285,6 +286,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
           rep.max_free_penetration > guard.max_penetration) {
         ++r.guard_frames;
       }
+      if (rep.max_edge_strain > r.max_edge_strain) r.max_strain_step = k;
       r.max_edge_strain = std::max(r.max_edge_strain, rep.max_edge_strain);
       r.max_edge_stretch = std::max(r.max_edge_stretch, rep.max_edge_stretch);
       r.max_penetration = std::max(r.max_penetration, rep.max_penetration);
@@ -357,6 +359,8 @@ std::string result_line(const StressResult& r) {
   j["guard_frames"] = r.guard_frames;
   j["max_edge_strain"] = number(r.max_edge_strain);
   j["max_edge_stretch"] = number(r.max_edge_stretch);
+  j["max_strain_step"] =
+      r.max_strain_step < 0 ? nlohmann::json() : nlohmann::json(r.max_strain_step);
   j["max_penetration_m"] = number(r.max_penetration);
   j["energy_start_j"] = number(r.energy_start);
   j["energy_end_j"] = number(r.energy_end);
@@ -368,6 +372,7 @@ std::string result_line(const StressResult& r) {
   j["unrecovered_events"] = r.unrecovered_events;
   j["median_ms"] = number(r.median_ms);
   j["seconds"] = number(r.seconds);
+  j["blas_threads"] = r.blas_threads < 0 ? nlohmann::json() : nlohmann::json(r.blas_threads);
   return j.dump();
 }
 
@@ -391,6 +396,9 @@ StressResult parse_result_line(const std::string& line) {
     r.guard_frames = j.at("guard_frames").get<int>();
     r.max_edge_strain = number_of(j, "max_edge_strain");
     r.max_edge_stretch = number_of(j, "max_edge_stretch");
+    const auto strain_step = j.find("max_strain_step");
+    r.max_strain_step =
+        strain_step == j.end() || strain_step->is_null() ? -1 : strain_step->get<int>();
     r.max_penetration = number_of(j, "max_penetration_m");
     r.energy_start = number_of(j, "energy_start_j");
     r.energy_end = number_of(j, "energy_end_j");
@@ -402,6 +410,8 @@ StressResult parse_result_line(const std::string& line) {
     r.unrecovered_events = j.at("unrecovered_events").get<int>();
     r.median_ms = number_of(j, "median_ms");
     r.seconds = number_of(j, "seconds");
+    const auto blas = j.find("blas_threads");
+    r.blas_threads = blas == j.end() || blas->is_null() ? -1 : blas->get<int>();
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("stress result line: {}", e.what()));
   }
@@ -541,6 +551,7 @@ int run_stress_command(const StressCommandOptions& options) {
   if (options.frames < 1 || options.newton_frames < 1 || options.threads < 0) {
     throw Error("hood_stress: --frames and --newton-frames must be >= 1, --threads >= 0");
   }
+  if (options.blas_threads < 1) throw Error("hood_stress: --blas-threads must be >= 1");
   std::vector<StressCondition> conditions;
   for (const StressCondition& c : standard_conditions()) {
     if (options.conditions.empty() ||
@@ -591,6 +602,12 @@ int run_stress_command(const StressCommandOptions& options) {
   if (options.report_only && lines_path.empty()) {
     throw Error("hood_stress: --report-only needs --output");
   }
+  if (!options.report_only) {
+    if (!set_blas_threads(options.blas_threads)) {
+      std::cerr << "hood_stress: the BLAS is not OpenBLAS; --blas-threads has no effect\n";
+    }
+    std::cerr << "[hood_stress] " << describe(blas_runtime()) << "\n";
+  }
   for (const std::string& spec : options.report_only ? std::vector<std::string>{} : options.cases) {
     const auto [scene_path, motion_bag] = parse_scene_case(spec);
     SceneConfig config = SceneConfig::load(scene_path);
@@ -616,7 +633,8 @@ int run_stress_command(const StressCommandOptions& options) {
         suite.log = &std::cerr;
         const std::vector<StressResult> run =
             run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
-        for (const StressResult& r : run) {
+        for (StressResult r : run) {
+          r.blas_threads = blas_runtime().threads;
           if (!lines_path.empty()) {
             std::ofstream out(lines_path, std::ios::app);
             out << result_line(r) << "\n";

@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   app.add_option("--mujoco-solver", o.mujoco_solver, "MuJoCo's solver: CG, Newton, PGS")
       ->capture_default_str();
   app.add_option("--dump", o.dump_dir, "write each method's last frame here as OBJ");
+  app.add_option("--blas-threads", o.blas_threads,
+                 "OpenBLAS threads of Newton's CHOLMOD (not OPENBLAS_NUM_THREADS: the rollouts "
+                 "depend on it)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   for (int i = 0; i < argc; ++i) o.command += (i ? " " : "") + std::string(argv[i]);
   try {

@@ -33,6 +33,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("-o,--output", o.output, "write OUTPUT.jsonl, .json, .csv and .txt");
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
+  app.add_option("--blas-threads", o.blas_threads,
+                 "OpenBLAS threads of Newton's CHOLMOD (not OPENBLAS_NUM_THREADS: the rollouts "
+                 "depend on it)")
+      ->capture_default_str();
   app.add_flag("--report-only", o.report_only,
                "run nothing: rewrite OUTPUT.json, .csv, .txt from OUTPUT.jsonl");
   CLI11_PARSE(app, argc, argv);

@@ -270,6 +270,12 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
     EXPECT_TRUE(std::isnan(r.max_penetration));  // no body
   }
   EXPECT_NE(compare_json({c}, "cmd", "machine").find("\"rms_to_newton_mm\""), std::string::npos);
+  EXPECT_EQ(nlohmann::json::parse(compare_json({c}, "cmd", "machine")).at("run").count("blas"), 0u);
+  EXPECT_EQ(nlohmann::json::parse(compare_json({c}, "cmd", "machine", {{"threads", 1}}))
+                .at("run")
+                .at("blas")
+                .at("threads"),
+            1);
   EXPECT_NE(compare_csv({c}).find("towel"), std::string::npos);
 
   // The plot: one panel, converged Newton as its time mark, a labelled point per other method.

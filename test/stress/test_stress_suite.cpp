@@ -171,6 +171,8 @@ TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
       EXPECT_LT(r.max_edge_strain, 0.2) << c.name;
       EXPECT_LT(r.max_penetration, 2e-3) << c.name;
     }
+    EXPECT_GE(r.max_strain_step, 1) << c.name;
+    EXPECT_LE(r.max_strain_step, r.steps) << c.name;
     std::printf(
         "%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  end %.4f m/s  recover %d\n",
         c.name.c_str(), r.motion_frames, 100 * r.max_edge_strain, 1e3 * r.max_penetration,
@@ -252,14 +254,23 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.unrecovered_events = 1;
   r.end_speed = 0.004;
   r.median_ms = 12.5;
+  r.blas_threads = 1;
+  r.max_strain_step = 77;
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
   EXPECT_TRUE(std::isnan(back.energy_drift));
   EXPECT_DOUBLE_EQ(back.end_speed, 0.004);
-  // A results file written before end_speed was recorded still resumes, with NaN there.
+  EXPECT_EQ(back.blas_threads, 1);
+  EXPECT_EQ(back.max_strain_step, 77);
+  // A results file written before end_speed and the BLAS threads were recorded still resumes,
+  // with NaN and -1 (unknown) there.
   nlohmann::json old_line = nlohmann::json::parse(result_line(r));
   old_line.erase("end_speed_m_s");
+  old_line.erase("blas_threads");
+  old_line.erase("max_strain_step");
   EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
+  EXPECT_EQ(parse_result_line(old_line.dump()).blas_threads, -1);
+  EXPECT_EQ(parse_result_line(old_line.dump()).max_strain_step, -1);
   EXPECT_EQ(back.first_nan_frame, 10184);
   EXPECT_THROW(parse_result_line("{\"scene\": 1}"), Error);
   EXPECT_THROW(parse_result_line("not json"), Error);

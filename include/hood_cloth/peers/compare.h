@@ -4,6 +4,7 @@
 #pragma once
 
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,9 +76,10 @@ struct CaseResult {
 CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
                         const CompareOptions& options);
 
-/// Results as JSON (NaN as null), with `meta` (command, machine) under "run".
+/// Results as JSON (NaN as null), with the command, the machine and `blas` (the BLAS that ran:
+/// to_json(BlasRuntime); omitted when null) under "run".
 std::string compare_json(const std::vector<CaseResult>& cases, const std::string& command,
-                         const std::string& machine);
+                         const std::string& machine, const nlohmann::json& blas = nullptr);
 /// One row per case and method.
 std::string compare_csv(const std::vector<CaseResult>& cases);
 /// A plain-text table.
@@ -108,6 +110,10 @@ struct PeersCommandOptions {
   int mujoco_substeps = 17;
   std::string mujoco_solver = "CG";
   std::string dump_dir;  ///< each case's and method's last frame as OBJ ("" = none)
+  /// OpenBLAS's thread pool for the run (CHOLMOD's kernels in every Newton step), set here rather
+  /// than inherited from OPENBLAS_NUM_THREADS: the rollouts depend on it (see blas_runtime.h).
+  /// >= 1; recorded in the outputs with the kernels that ran.
+  int blas_threads = 1;
 };
 /// A --weights entry: "LABEL=PATH", or "PATH", whose label is then the model file's folder name
 /// (models/small/model.safetensors: "small").

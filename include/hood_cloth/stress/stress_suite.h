@@ -81,6 +81,10 @@ struct StressResult {
   int guard_frames = 0;
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over edges and steps
   double max_edge_stretch = 0;
+  /// The step (1-based over settle, motion, settle) of max_edge_strain's first occurrence: steps
+  /// 1 to settle_frames are the first settle. -1 when unknown (a results line written before it
+  /// was recorded).
+  int max_strain_step = -1;
   double max_penetration = 0;  ///< m, deepest vertex inside the body over the steps (NaN: none)
   /// Mechanical energy (kinetic + stretching + bending + gravity, J) after the first settle and
   /// after the last one, both with the body at rest; drift = end - start (J) and as the rise of
@@ -97,6 +101,10 @@ struct StressResult {
   int unrecovered_events = 0;  ///< events with no recovery before the next event or the end
   double median_ms = 0;        ///< median wall time of one step, ms
   double seconds = 0;          ///< wall time of the whole run, s
+  /// OpenBLAS's thread pool during the run (CHOLMOD's kernels in the Newton steps; the rollouts
+  /// depend on it, see blas_runtime.h); -1 when unknown (not OpenBLAS, or read from a results
+  /// line written before it was recorded).
+  int blas_threads = -1;
 };
 
 /// Runs every garment of `base` (the scene with its solver: "newton" or "network"; the rest
@@ -140,6 +148,9 @@ struct StressCommandOptions {
   /// already there are skipped); OUTPUT.json, .csv and .txt are rewritten from it at the end.
   std::string output;
   std::string command, machine;  ///< recorded in the JSON
+  /// OpenBLAS's thread pool for the runs, set here rather than inherited from
+  /// OPENBLAS_NUM_THREADS; >= 1, recorded in each result line.
+  int blas_threads = 1;
   /// Runs nothing: rewrites OUTPUT.json, .csv and .txt from OUTPUT.jsonl (e.g. after
   /// concatenating the lines of runs made in parallel).
   bool report_only = false;

@@ -1,0 +1,36 @@
+// The BLAS that CHOLMOD's supernodal kernels (and libtorch's matrix products) run on in this
+// process. A converged Newton rollout depends on it: OpenBLAS on 2 threads sums in another order
+// than on 1, and over 90 contact-rich frames the skirt's converged rollout ends at 15.4% largest
+// strain against 10.0% (issue 7). The measuring tools therefore set its pool themselves and
+// record what ran, rather than inherit OPENBLAS_NUM_THREADS from the caller's shell.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace hood_cloth {
+
+struct BlasRuntime {
+  /// "OpenBLAS" when the loaded BLAS exports OpenBLAS's entry points; "unknown" otherwise (the
+  /// reference BLAS, another implementation: threads and kernels then cannot be read).
+  std::string library = "unknown";
+  int threads = -1;     ///< OpenBLAS's thread pool; -1 when unknown
+  std::string kernels;  ///< the CPU kernels OpenBLAS picked (e.g. "Haswell"); "" when unknown
+  std::string config;   ///< OpenBLAS's build line (version, options); "" when unknown
+};
+
+/// What this process's BLAS is and how it runs now. Never throws.
+BlasRuntime blas_runtime();
+
+/// Sets OpenBLAS's thread pool to `threads` (what OPENBLAS_NUM_THREADS sets at start-up).
+/// Returns false, and changes nothing, when the loaded BLAS is not OpenBLAS. Throws Error when
+/// threads < 1.
+bool set_blas_threads(int threads);
+
+/// One line for a result file's header: "OpenBLAS 0.3.21 (...) on 1 thread, Haswell kernels".
+std::string describe(const BlasRuntime& blas);
+
+/// {"library", "threads", "kernels", "config"} (threads null when unknown).
+nlohmann::json to_json(const BlasRuntime& blas);
+
+}  // namespace hood_cloth

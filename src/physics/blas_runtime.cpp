@@ -1,0 +1,59 @@
+#include "hood_cloth/physics/blas_runtime.h"
+
+#include <dlfcn.h>
+#include <fmt/format.h>
+
+#include "hood_cloth/core/types.h"
+
+namespace hood_cloth {
+namespace {
+
+// OpenBLAS's own entry points, looked up in the loaded libraries: libcholmod links the generic
+// libblas.so.3, which Debian's alternatives point at OpenBLAS or at the reference BLAS, so a link
+// against libopenblas would be wrong on a machine that picked the other.
+template <typename Fn>
+Fn openblas_symbol(const char* name) {
+  return reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, name));
+}
+
+}  // namespace
+
+BlasRuntime blas_runtime() {
+  BlasRuntime blas;
+  const auto get_threads = openblas_symbol<int (*)()>("openblas_get_num_threads");
+  if (get_threads == nullptr) return blas;
+  blas.library = "OpenBLAS";
+  blas.threads = get_threads();
+  if (const auto corename = openblas_symbol<char* (*)()>("openblas_get_corename")) {
+    if (const char* name = corename()) blas.kernels = name;
+  }
+  if (const auto config = openblas_symbol<char* (*)()>("openblas_get_config")) {
+    if (const char* text = config()) blas.config = text;
+  }
+  return blas;
+}
+
+bool set_blas_threads(int threads) {
+  if (threads < 1) throw Error(fmt::format("BLAS threads must be >= 1 (got {})", threads));
+  const auto set = openblas_symbol<void (*)(int)>("openblas_set_num_threads");
+  if (set == nullptr) return false;
+  set(threads);
+  return true;
+}
+
+std::string describe(const BlasRuntime& blas) {
+  if (blas.threads < 0) return "BLAS: " + blas.library + " (threads and kernels unknown)";
+  return fmt::format("BLAS: {}{} on {} thread{}{}", blas.library,
+                     blas.config.empty() ? "" : " (" + blas.config + ")", blas.threads,
+                     blas.threads == 1 ? "" : "s",
+                     blas.kernels.empty() ? "" : ", " + blas.kernels + " kernels");
+}
+
+nlohmann::json to_json(const BlasRuntime& blas) {
+  return {{"library", blas.library},
+          {"threads", blas.threads < 0 ? nlohmann::json() : nlohmann::json(blas.threads)},
+          {"kernels", blas.kernels},
+          {"config", blas.config}};
+}
+
+}  // namespace hood_cloth
