@@ -82,6 +82,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
 
   EvalResult result;
   result.model_path = model_path;
+  result.blas = blas_runtime();
+  say(describe(result.blas));
   for (size_t g = 0; g < data.garments().size(); ++g) {
     const TrainingGarment& garment = data.garments()[g];
     for (int m : held_out) {
@@ -345,6 +347,7 @@ std::vector<EnergySplit> energy_split(const EvalResult& result) {
 std::string eval_json(const EvalResult& r) {
   nlohmann::json j;
   j["model"] = r.model_path;
+  j["blas"] = to_json(r.blas);
   j["cases"] = nlohmann::json::array();
   for (const EvalCase& c : r.cases) {
     nlohmann::json jc{

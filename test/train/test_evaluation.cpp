@@ -104,6 +104,8 @@ evaluation:
   const nlohmann::json j = nlohmann::json::parse(eval_json(r));
   EXPECT_TRUE(j["cases"][0]["one_step"]["newton_3"].contains("median_ms"));
   EXPECT_TRUE(j["cases"][0]["rollout"]["network_newton_3"].contains("max_inside_share"));
+  EXPECT_EQ(j["blas"]["library"], blas_runtime().library);  // what the run's Newton ran on
+  EXPECT_NE(log.str().find("[hood_eval] BLAS: "), std::string::npos);
   const std::string csv = eval_one_step_csv(r);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 8 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);

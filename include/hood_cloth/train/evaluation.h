@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "hood_cloth/body/motion.h"
+#include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/train/train_config.h"
 
 namespace hood_cloth {
@@ -77,6 +78,9 @@ struct EvalCase {
 
 struct EvalResult {
   std::string model_path;
+  /// The BLAS the run's Newton steps and libtorch products ran on (OPENBLAS_NUM_THREADS as the
+  /// caller set it): the rollouts depend on it (see blas_runtime.h).
+  BlasRuntime blas;
   std::vector<EvalCase> cases;
 };
 
