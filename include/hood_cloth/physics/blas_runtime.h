@@ -27,7 +27,8 @@ BlasRuntime blas_runtime();
 /// threads < 1.
 bool set_blas_threads(int threads);
 
-/// One line for a result file's header: "OpenBLAS 0.3.21 (...) on 1 thread, Haswell kernels".
+/// One line for a result file's header, e.g. "BLAS: OpenBLAS (OpenBLAS 0.3.21 NO_LAPACKE
+/// DYNAMIC_ARCH NO_AFFINITY Haswell MAX_THREADS=64) on 1 thread, Haswell kernels".
 std::string describe(const BlasRuntime& blas);
 
 /// {"library", "threads", "kernels", "config"} (threads null when unknown).
