@@ -456,12 +456,7 @@ std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
 
 int run_peers_command(const PeersCommandOptions& options) {
   if (options.frames < 1) throw Error("hood_peers: --frames must be >= 1");
-  if (options.blas_threads < 1) throw Error("hood_peers: --blas-threads must be >= 1");
-  if (!set_blas_threads(options.blas_threads)) {
-    std::cerr << "hood_peers: the BLAS is not OpenBLAS; --blas-threads has no effect\n";
-  }
-  const BlasRuntime blas = blas_runtime();
-  std::cerr << "[hood_peers] " << describe(blas) << "\n";
+  const BlasRuntime blas = use_blas_threads(options.blas_threads, "hood_peers", std::cerr);
   CompareOptions co;
   co.frames = options.frames;
   co.methods = options.methods;

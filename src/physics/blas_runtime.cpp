@@ -3,6 +3,8 @@
 #include <dlfcn.h>
 #include <fmt/format.h>
 
+#include <ostream>
+
 #include "hood_cloth/core/types.h"
 
 namespace hood_cloth {
@@ -39,6 +41,16 @@ bool set_blas_threads(int threads) {
   if (set == nullptr) return false;
   set(threads);
   return true;
+}
+
+BlasRuntime use_blas_threads(int threads, const std::string& tool, std::ostream& log) {
+  if (threads < 1) throw Error(tool + ": --blas-threads must be >= 1");
+  if (!set_blas_threads(threads)) {
+    log << tool << ": the BLAS is not OpenBLAS; --blas-threads has no effect\n";
+  }
+  BlasRuntime blas = blas_runtime();
+  log << "[" << tool << "] " << describe(blas) << "\n";
+  return blas;
 }
 
 std::string describe(const BlasRuntime& blas) {

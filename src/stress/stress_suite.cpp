@@ -86,6 +86,16 @@ double number_of(const nlohmann::json& j, const char* key) {
   return j.at(key).is_null() ? kNaN : j.at(key).get<double>();
 }
 
+// A count that may be unknown: -1 <-> null, and absent (a line written before it was recorded)
+// reads as -1.
+nlohmann::json count_or_null(int value) {
+  return value < 0 ? nlohmann::json() : nlohmann::json(value);
+}
+int count_of(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  return it == j.end() || it->is_null() ? -1 : it->get<int>();
+}
+
 // One decimal, or a mantissa and exponent for the values of a rollout that blew up.
 std::string compact(double v) {
   return std::isfinite(v) && std::abs(v) >= 1e5 ? fmt::format("{:.1e}", v) : fixed(v, 1);
@@ -359,8 +369,7 @@ std::string result_line(const StressResult& r) {
   j["guard_frames"] = r.guard_frames;
   j["max_edge_strain"] = number(r.max_edge_strain);
   j["max_edge_stretch"] = number(r.max_edge_stretch);
-  j["max_strain_step"] =
-      r.max_strain_step < 0 ? nlohmann::json() : nlohmann::json(r.max_strain_step);
+  j["max_strain_step"] = count_or_null(r.max_strain_step);
   j["max_penetration_m"] = number(r.max_penetration);
   j["energy_start_j"] = number(r.energy_start);
   j["energy_end_j"] = number(r.energy_end);
@@ -372,7 +381,7 @@ std::string result_line(const StressResult& r) {
   j["unrecovered_events"] = r.unrecovered_events;
   j["median_ms"] = number(r.median_ms);
   j["seconds"] = number(r.seconds);
-  j["blas_threads"] = r.blas_threads < 0 ? nlohmann::json() : nlohmann::json(r.blas_threads);
+  j["blas_threads"] = count_or_null(r.blas_threads);
   return j.dump();
 }
 
@@ -396,9 +405,7 @@ StressResult parse_result_line(const std::string& line) {
     r.guard_frames = j.at("guard_frames").get<int>();
     r.max_edge_strain = number_of(j, "max_edge_strain");
     r.max_edge_stretch = number_of(j, "max_edge_stretch");
-    const auto strain_step = j.find("max_strain_step");
-    r.max_strain_step =
-        strain_step == j.end() || strain_step->is_null() ? -1 : strain_step->get<int>();
+    r.max_strain_step = count_of(j, "max_strain_step");
     r.max_penetration = number_of(j, "max_penetration_m");
     r.energy_start = number_of(j, "energy_start_j");
     r.energy_end = number_of(j, "energy_end_j");
@@ -410,8 +417,7 @@ StressResult parse_result_line(const std::string& line) {
     r.unrecovered_events = j.at("unrecovered_events").get<int>();
     r.median_ms = number_of(j, "median_ms");
     r.seconds = number_of(j, "seconds");
-    const auto blas = j.find("blas_threads");
-    r.blas_threads = blas == j.end() || blas->is_null() ? -1 : blas->get<int>();
+    r.blas_threads = count_of(j, "blas_threads");
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("stress result line: {}", e.what()));
   }
@@ -602,12 +608,11 @@ int run_stress_command(const StressCommandOptions& options) {
   if (options.report_only && lines_path.empty()) {
     throw Error("hood_stress: --report-only needs --output");
   }
-  if (!options.report_only) {
-    if (!set_blas_threads(options.blas_threads)) {
-      std::cerr << "hood_stress: the BLAS is not OpenBLAS; --blas-threads has no effect\n";
-    }
-    std::cerr << "[hood_stress] " << describe(blas_runtime()) << "\n";
-  }
+  // The pool the runs below use, set once: each result line records it.
+  const int blas_threads =
+      options.report_only
+          ? -1
+          : use_blas_threads(options.blas_threads, "hood_stress", std::cerr).threads;
   for (const std::string& spec : options.report_only ? std::vector<std::string>{} : options.cases) {
     const auto [scene_path, motion_bag] = parse_scene_case(spec);
     SceneConfig config = SceneConfig::load(scene_path);
@@ -634,7 +639,7 @@ int run_stress_command(const StressCommandOptions& options) {
         const std::vector<StressResult> run =
             run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
         for (StressResult r : run) {
-          r.blas_threads = blas_runtime().threads;
+          r.blas_threads = blas_threads;
           if (!lines_path.empty()) {
             std::ofstream out(lines_path, std::ios::app);
             out << result_line(r) << "\n";

@@ -5,6 +5,7 @@
 // record what ran, rather than inherit OPENBLAS_NUM_THREADS from the caller's shell.
 #pragma once
 
+#include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -26,6 +27,11 @@ BlasRuntime blas_runtime();
 /// Returns false, and changes nothing, when the loaded BLAS is not OpenBLAS. Throws Error when
 /// threads < 1.
 bool set_blas_threads(int threads);
+
+/// A measuring tool's start: sets OpenBLAS's pool to `threads` (its --blas-threads), writes to
+/// `log` a warning when the BLAS is not OpenBLAS and the line "[TOOL] " + describe(), and returns
+/// blas_runtime() as it then is. Throws Error "TOOL: --blas-threads must be >= 1".
+BlasRuntime use_blas_threads(int threads, const std::string& tool, std::ostream& log);
 
 /// One line for a result file's header, e.g. "BLAS: OpenBLAS (OpenBLAS 0.3.21 NO_LAPACKE
 /// DYNAMIC_ARCH NO_AFFINITY Haswell MAX_THREADS=64) on 1 thread, Haswell kernels".
