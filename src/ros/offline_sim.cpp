@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "hood_cloth/model/engine.h"
 #include "hood_cloth/ros/bag_io.h"
 #include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/sim/simulator.h"
+#include "hood_cloth/sim/steps_csv.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;
@@ -101,65 +103,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   const auto body_at = [&](double t, BodyFrame& out) { inputs.body_at(t, out); };
 
   // Written beside its name and renamed when complete, like the bag and the summary.
-  std::ofstream steps_csv;
-  const std::string steps_tmp = options.steps_csv + ".partial";
-  if (!options.steps_csv.empty()) {
-    if (fs::path(options.steps_csv).has_parent_path())
-      fs::create_directories(fs::path(options.steps_csv).parent_path());
-    steps_csv.open(steps_tmp);
-    if (!steps_csv) throw Error(fmt::format("{}: cannot write the steps CSV", steps_tmp));
-    steps_csv << "step,time_s,garment,newton_iterations,converged,relative_residual,energy_j,"
-                 "max_stretch,stretch_v0,stretch_v1,max_compression,max_penetration_mm,"
-                 "deepest_vertex,finite,asleep,fallback,deepest_link,stretch_link,"
-                 "stretch_link_distance_mm,contacts_added,max_free_penetration_mm\n";
-  }
-  // Links are reported within 5 cm of the body (the distance the probe of the acceptance
-  // run's analysis used); a body given as meshes has no link names.
-  constexpr double kReportRadius = 0.05;
-  static const std::vector<int> kNoLinks;
-  const std::vector<int>& vertex_link = model.body ? model.body->vertex_link() : kNoLinks;
-  const auto link_name = [&](int link) {
-    return link >= 0 ? model.body->link_names()[static_cast<size_t>(link)] : std::string();
-  };
-  const auto write_steps = [&] {
-    for (size_t g = 0; g < model.garments.size() && steps_csv.is_open(); ++g) {
-      const GarmentStepReport& r = state.last_reports[g];
-      const auto& edges = model.garments[g].cloth.topology.edges;
-      const bool edge = r.stretch_edge >= 0 && static_cast<size_t>(r.stretch_edge) < edges.size();
-      const double residual = r.newton.initial_gradient_norm > 0
-                                  ? r.newton.gradient_norm / r.newton.initial_gradient_norm
-                                  : 0.0;
-      // Where on the body: the link nearest the deepest vertex, and the link nearest the most
-      // stretched edge's midpoint with its signed distance (empty when no body is that near).
-      std::string deepest_link, stretch_link, stretch_distance;
-      const Points& x = state.x_curr[g];
-      if (const TriangleBVH* body = sim.body_bvh(); body != nullptr && r.finite) {
-        if (r.deepest_vertex >= 0 && r.deepest_vertex < x.rows()) {
-          deepest_link = link_name(nearest_body_link(x.row(r.deepest_vertex).transpose(), *body,
-                                                     vertex_link, kReportRadius)
-                                       .link);
-        }
-        if (edge) {
-          const auto& e = edges[static_cast<size_t>(r.stretch_edge)];
-          const NearestLink near = nearest_body_link(0.5 * (x.row(e.v0) + x.row(e.v1)).transpose(),
-                                                     *body, vertex_link, kReportRadius);
-          if (near.face >= 0) {
-            stretch_link = link_name(near.link);
-            stretch_distance = fmt::format("{:.1f}", 1e3 * near.distance);
-          }
-        }
-      }
-      steps_csv << fmt::format(
-          "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},"
-          "{},{},{:.3f}\n",
-          state.frame, state.time, model.garments[g].name, r.newton.iterations, r.newton.converged,
-          residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
-          edge ? edges[static_cast<size_t>(r.stretch_edge)].v0 : -1,
-          edge ? edges[static_cast<size_t>(r.stretch_edge)].v1 : -1, r.max_edge_compression,
-          1e3 * r.max_penetration, r.deepest_vertex, r.finite, r.asleep, r.fallback, deepest_link,
-          stretch_link, stretch_distance, r.newton.contacts_added, 1e3 * r.max_free_penetration);
-    }
-  };
+  std::optional<StepsCsv> steps_csv;
+  if (!options.steps_csv.empty()) steps_csv.emplace(model, options.steps_csv);
 
   // Steps are taken at the scene's dt; each input frame is answered with the state at its own
   // time, interpolated between the two steps around it when the rates differ.
@@ -168,10 +113,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   for (int i = 0; i < total; ++i) {
     if (options.stop && *options.stop) {
       // The writer's destructor removes the partial bag; nothing earlier is touched.
-      if (steps_csv.is_open()) {
-        steps_csv.close();
-        fs::remove(steps_tmp);
-      }
+      if (steps_csv) steps_csv->discard();
       if (options.progress) std::fprintf(stderr, "\n");
       fmt::print(stderr, "stopped after {} of {} input frames: {} left as it was\n", i, total,
                  options.output);
@@ -184,7 +126,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       next.time = state.time + dt;
       sim.step(state, next);
       for (size_t g = 0; g < stats.size(); ++g) stats[g].add(state.last_reports[g]);
-      write_steps();
+      if (steps_csv) steps_csv->write(sim, state);
     }
     const double span = state.time - previous.time;
     const double w = span > 0 ? std::clamp((t_in - previous.time) / span, 0.0, 1.0) : 1.0;
@@ -199,11 +141,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     }
   }
   writer.close();
-  if (steps_csv.is_open()) {
-    steps_csv.close();
-    if (!steps_csv) throw Error(fmt::format("{}: writing the steps CSV failed", steps_tmp));
-    fs::rename(steps_tmp, options.steps_csv);
-  }
+  if (steps_csv) steps_csv->finish();
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
 
   nlohmann::json summary;

@@ -341,6 +341,7 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       report.max_edge_stretch = strain.stretch;
       report.max_edge_compression = strain.compression;
       report.stretch_edge = strain.stretch_edge;
+      report.compression_edge = strain.compression_edge;
       Penetration deepest{report.finite ? 0.0 : kInf, -1}, deepest_free = deepest;
       if (has_body && report.finite) {
         deepest =

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <tuple>
 
@@ -21,6 +22,7 @@
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/ros/scene_edit.h"
 #include "hood_cloth/ros/scene_motion.h"
+#include "hood_cloth/sim/steps_csv.h"
 
 namespace hood_cloth::stress {
 namespace {
@@ -117,6 +119,18 @@ int condition_rank(const std::string& condition) {
   }();
   const auto it = order.find(condition);
   return it == order.end() ? static_cast<int>(order.size()) : it->second;
+}
+
+// DIR/SCENE_MOTION_CONDITION_SOLVER.steps.csv, with the conditions' '/' and '*' made
+// file-name safe.
+std::string steps_csv_path(const std::string& dir, const std::string& scene,
+                           const std::string& motion, std::string condition,
+                           const std::string& solver) {
+  std::replace(condition.begin(), condition.end(), '/', '-');
+  std::replace(condition.begin(), condition.end(), '*', 'x');
+  return (std::filesystem::path(dir) /
+          fmt::format("{}_{}_{}_{}.steps.csv", scene, motion, condition, solver))
+      .string();
 }
 
 }  // namespace
@@ -232,6 +246,8 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   Simulator sim(model);
   SceneState state;
   sim.reset(state);
+  std::optional<StepsCsv> steps_csv;
+  if (!options.steps_csv.empty()) steps_csv.emplace(model, options.steps_csv);
   BodyFrame frame;
   const Vec3 x_axis = Vec3::UnitX();
   bool teleported = false;
@@ -272,6 +288,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     const auto t0 = Clock::now();
     sim.step(state, frame);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (steps_csv) steps_csv->write(sim, state);
 
     bool all_dead = true;
     for (size_t g = 0; g < tally.size(); ++g) {
@@ -333,6 +350,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     }
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
+  if (steps_csv) steps_csv->finish();
   std::vector<StressResult> out;
   for (size_t g = 0; g < tally.size(); ++g) {
     StressResult r = tally[g].r;
@@ -636,6 +654,10 @@ int run_stress_command(const StressCommandOptions& options) {
         }
         StressOptions suite = options.suite;
         suite.log = &std::cerr;
+        if (!options.steps_csv_dir.empty()) {
+          suite.steps_csv = steps_csv_path(options.steps_csv_dir, config.name, motion.motion().name,
+                                           c.name, solver);
+        }
         const std::vector<StressResult> run =
             run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
         for (StressResult r : run) {

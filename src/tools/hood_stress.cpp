@@ -3,7 +3,7 @@
 // teleported body and jerked grippers, with the network and the Newton reference side by side.
 // Prints a table; writes OUTPUT.{jsonl,json,csv,txt}; a restart skips the runs OUTPUT.jsonl holds.
 //   hood_stress [CASE...] [--frames 10000] [--newton-frames 1] [--conditions a,b]
-//               [--solvers network,newton] [-o PREFIX]
+//               [--solvers network,newton] [-o PREFIX] [--steps-csv DIR]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default scenes.
 #include <CLI/CLI.hpp>
 
@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("-o,--output", o.output, "write OUTPUT.jsonl, .json, .csv and .txt");
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
+  app.add_option("--steps-csv", o.steps_csv_dir,
+                 "folder for each run's per-step CSV (worst edges, deepest vertex, Newton's work)");
   app.add_option("--blas-threads", o.blas_threads,
                  "OpenBLAS threads of Newton's CHOLMOD (not OPENBLAS_NUM_THREADS: the rollouts "
                  "depend on it)")

@@ -284,10 +284,23 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   o.solvers = {"newton"};
   o.newton_frames = 30;
   o.output = s.dir.file("out/stress");
+  o.steps_csv_dir = s.dir.file("out/steps");
   o.suite = short_options();
   ASSERT_EQ(run_stress_command(o), 0);
   EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
   EXPECT_EQ(count_lines(o.output + ".csv"), 3);
+  // --steps-csv: each run's steps CSV, a header and a row per step (settles included).
+  {
+    std::ifstream lines(o.output + ".jsonl");
+    for (std::string line; std::getline(lines, line);) {
+      const StressResult r = parse_result_line(line);
+      const std::string steps = o.steps_csv_dir + "/" + r.scene + "_" + r.motion + "_" +
+                                r.condition + "_newton.steps.csv";
+      ASSERT_TRUE(std::filesystem::exists(steps)) << steps;
+      EXPECT_FALSE(std::filesystem::exists(steps + ".partial")) << steps;
+      EXPECT_EQ(count_lines(steps), 1 + r.steps) << steps;
+    }
+  }
   const auto stamp = std::filesystem::last_write_time(o.output + ".jsonl");
   // Again: both runs are in the results file, nothing runs, the reports are rewritten.
   std::filesystem::remove(o.output + ".csv");
@@ -319,6 +332,26 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("stress.jsonl:4"), std::string::npos) << e.what();
   }
+}
+
+TEST(StressSuite, StepsCsvNamesAreFileNameSafe) {
+  const SuiteScene s;
+  StressCommandOptions o;
+  o.cases = {s.scene};
+  o.conditions = {"dt_1/15"};
+  o.solvers = {"newton"};
+  o.newton_frames = 15;
+  o.steps_csv_dir = s.dir.file("steps");
+  o.suite = short_options();
+  ASSERT_EQ(run_stress_command(o), 0);
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(o.steps_csv_dir)) {
+    ++files;
+    const std::string name = entry.path().filename().string();
+    EXPECT_NE(name.find("_dt_1-15_newton.steps.csv"), std::string::npos) << name;
+    EXPECT_EQ(count_lines(entry.path().string()), 1 + 2 * o.suite.settle_frames + 15) << name;
+  }
+  EXPECT_EQ(files, 1);
 }
 
 TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFrames) {

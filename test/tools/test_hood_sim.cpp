@@ -162,22 +162,31 @@ TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
     return -1;
   };
   const int stretch_link = column("stretch_link"), distance = column("stretch_link_distance_mm");
+  const int compressed = column("compression_v0"), compression_link = column("compression_link");
   ASSERT_GE(column("deepest_link"), 0) << line;
   ASSERT_GE(stretch_link, 0) << line;
   ASSERT_GE(distance, 0) << line;
-  int rows = 0;
+  ASSERT_GE(compressed, 0) << line;
+  ASSERT_GE(compression_link, 0) << line;
+  const size_t columns = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+  int rows = 0, compressed_rows = 0;
   while (std::getline(csv, line)) {
     std::vector<std::string> cells;
     std::istringstream row(line);
     for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    cells.resize(static_cast<size_t>(distance) + 1);  // trailing empty cells
-    if (++rows < 20) continue;                        // settled on the plate from here on
+    cells.resize(columns);      // trailing empty cells
+    if (++rows < 20) continue;  // settled on the plate from here on
     EXPECT_EQ(cells[static_cast<size_t>(stretch_link)], "plate") << line;
     const double mm = std::stod(cells[static_cast<size_t>(distance)]);
     EXPECT_GT(mm, -2.0) << line;
     EXPECT_LT(mm, 10.0) << line;
+    if (cells[static_cast<size_t>(compressed)] != "-1") {
+      ++compressed_rows;
+      EXPECT_EQ(cells[static_cast<size_t>(compression_link)], "plate") << line;
+    }
   }
   EXPECT_EQ(rows, 29);
+  EXPECT_GT(compressed_rows, 0);
 }
 
 // Starts a long run over `out`, waits until its partial bag holds at least one flushed chunk

@@ -107,9 +107,9 @@ struct GarmentStepReport {
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
   double max_edge_stretch = 0, max_edge_compression = 0;
-  /// Where (for reports): the edge_strain() edge of max_edge_stretch and the vertex of
-  /// max_penetration, -1 when none.
-  int stretch_edge = -1, deepest_vertex = -1;
+  /// Where (for reports): the edge_strain() edges of max_edge_stretch and max_edge_compression
+  /// and the vertex of max_penetration, -1 when none.
+  int stretch_edge = -1, compression_edge = -1, deepest_vertex = -1;
   bool finite = true;
   /// The rest switch held the garment this step (no solver ran; the other fields are the last
   /// solved step's).

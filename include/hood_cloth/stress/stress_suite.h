@@ -63,6 +63,9 @@ struct StressOptions {
   int recover_window = 30;
   MaterialRange range;          ///< the training ranges, for the material conditions
   std::ostream* log = nullptr;  ///< progress lines, when given
+  /// When not empty, the run's steps CSV (StepsCsv: one row per garment per step, settles
+  /// included: steps 1 to settle_frames are the first settle), renamed into place at the end.
+  std::string steps_csv;
 };
 
 /// One garment of one scene under one condition with one solver.
@@ -154,6 +157,9 @@ struct StressCommandOptions {
   /// Runs nothing: rewrites OUTPUT.json, .csv and .txt from OUTPUT.jsonl (e.g. after
   /// concatenating the lines of runs made in parallel).
   bool report_only = false;
+  /// When not empty, a folder that gets each run's steps CSV, named
+  /// SCENE_MOTION_CONDITION_SOLVER.steps.csv ('/' in a condition's name as '-', '*' as 'x').
+  std::string steps_csv_dir;
   StressOptions suite;
 };
 /// Runs the cases (skipping runs already in OUTPUT.jsonl), prints the table, writes the files.
