@@ -20,6 +20,7 @@
 #include "hood_cloth/core/report.h"
 #include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/physics/potential.h"
+#include "hood_cloth/ros/bag_io.h"
 #include "hood_cloth/ros/scene_edit.h"
 #include "hood_cloth/ros/scene_motion.h"
 #include "hood_cloth/sim/steps_csv.h"
@@ -121,15 +122,15 @@ int condition_rank(const std::string& condition) {
   return it == order.end() ? static_cast<int>(order.size()) : it->second;
 }
 
-// DIR/SCENE_MOTION_CONDITION_SOLVER.steps.csv, with the conditions' '/' and '*' made
+// DIR/SCENE_MOTION_CONDITION_SOLVER + extension, with the conditions' '/' and '*' made
 // file-name safe.
-std::string steps_csv_path(const std::string& dir, const std::string& scene,
-                           const std::string& motion, std::string condition,
-                           const std::string& solver) {
+std::string run_file(const std::string& dir, const std::string& scene, const std::string& motion,
+                     std::string condition, const std::string& solver,
+                     const std::string& extension) {
   std::replace(condition.begin(), condition.end(), '/', '-');
   std::replace(condition.begin(), condition.end(), '*', 'x');
   return (std::filesystem::path(dir) /
-          fmt::format("{}_{}_{}_{}.steps.csv", scene, motion, condition, solver))
+          fmt::format("{}_{}_{}_{}{}", scene, motion, condition, solver, extension))
       .string();
 }
 
@@ -248,6 +249,13 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   sim.reset(state);
   std::optional<StepsCsv> steps_csv;
   if (!options.steps_csv.empty()) steps_csv.emplace(model, options.steps_csv);
+  std::optional<GarmentBagWriter> bag;
+  if (!options.bag.empty()) {
+    const std::filesystem::path folder = std::filesystem::path(options.bag).parent_path();
+    if (!folder.empty()) std::filesystem::create_directories(folder);
+    bag.emplace(options.bag, model.config.body.world_frame);
+  }
+  const double start_stamp = motion.motion().start_stamp;
   BodyFrame frame;
   const Vec3 x_axis = Vec3::UnitX();
   bool teleported = false;
@@ -289,6 +297,11 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     sim.step(state, frame);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (steps_csv) steps_csv->write(sim, state);
+    for (size_t g = 0; bag && g < tally.size(); ++g) {
+      if (tally[g].dead) continue;
+      bag->write(start_stamp + frame.time, model.garments[g].name, state.x_curr[g],
+                 (state.x_curr[g] - state.x_prev[g]) / dt, model.garments[g].cloth.faces);
+    }
 
     bool all_dead = true;
     for (size_t g = 0; g < tally.size(); ++g) {
@@ -351,6 +364,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
   if (steps_csv) steps_csv->finish();
+  if (bag) bag->close();
   std::vector<StressResult> out;
   for (size_t g = 0; g < tally.size(); ++g) {
     StressResult r = tally[g].r;
@@ -654,10 +668,13 @@ int run_stress_command(const StressCommandOptions& options) {
         }
         StressOptions suite = options.suite;
         suite.log = &std::cerr;
-        if (!options.steps_csv_dir.empty()) {
-          suite.steps_csv = steps_csv_path(options.steps_csv_dir, config.name, motion.motion().name,
-                                           c.name, solver);
-        }
+        const auto file = [&](const std::string& dir, const std::string& extension) {
+          return dir.empty()
+                     ? std::string()
+                     : run_file(dir, config.name, motion.motion().name, c.name, solver, extension);
+        };
+        suite.steps_csv = file(options.steps_csv_dir, ".steps.csv");
+        suite.bag = file(options.bag_dir, ".bag");
         const std::vector<StressResult> run =
             run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
         for (StressResult r : run) {

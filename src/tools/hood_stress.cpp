@@ -3,7 +3,7 @@
 // teleported body and jerked grippers, with the network and the Newton reference side by side.
 // Prints a table; writes OUTPUT.{jsonl,json,csv,txt}; a restart skips the runs OUTPUT.jsonl holds.
 //   hood_stress [CASE...] [--frames 10000] [--newton-frames 1] [--conditions a,b]
-//               [--solvers network,newton] [-o PREFIX] [--steps-csv DIR]
+//               [--solvers network,newton] [-o PREFIX] [--steps-csv DIR] [--bag DIR]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default scenes.
 #include <CLI/CLI.hpp>
 
@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
   app.add_option("--steps-csv", o.steps_csv_dir,
                  "folder for each run's per-step CSV (worst edges, deepest vertex, Newton's work)");
+  app.add_option("--bag", o.bag_dir, "folder for each run's garment bag (every step, for rviz)");
   app.add_option("--blas-threads", o.blas_threads,
                  "OpenBLAS threads of Newton's CHOLMOD (not OPENBLAS_NUM_THREADS: the rollouts "
                  "depend on it)")

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -334,7 +335,9 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   }
 }
 
-TEST(StressSuite, StepsCsvNamesAreFileNameSafe) {
+// --steps-csv and --bag: per run, a steps CSV (header and a row per step) and a garment bag (a
+// message per step, stamped one step apart from the motion's start), under file-name-safe names.
+TEST(StressSuite, EachRunGetsItsStepsCsvAndBag) {
   const SuiteScene s;
   StressCommandOptions o;
   o.cases = {s.scene};
@@ -342,14 +345,29 @@ TEST(StressSuite, StepsCsvNamesAreFileNameSafe) {
   o.solvers = {"newton"};
   o.newton_frames = 15;
   o.steps_csv_dir = s.dir.file("steps");
+  o.bag_dir = s.dir.file("bags");
   o.suite = short_options();
   ASSERT_EQ(run_stress_command(o), 0);
+  const int steps = 2 * o.suite.settle_frames + 15;
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(o.steps_csv_dir)) {
     ++files;
     const std::string name = entry.path().filename().string();
     EXPECT_NE(name.find("_dt_1-15_newton.steps.csv"), std::string::npos) << name;
-    EXPECT_EQ(count_lines(entry.path().string()), 1 + 2 * o.suite.settle_frames + 15) << name;
+    EXPECT_EQ(count_lines(entry.path().string()), 1 + steps) << name;
+  }
+  EXPECT_EQ(files, 1);
+  files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(o.bag_dir)) {
+    ++files;
+    const std::string name = entry.path().filename().string();
+    EXPECT_NE(name.find("_dt_1-15_newton.bag"), std::string::npos) << name;
+    const std::vector<GarmentBagFrame> frames = read_garment_bag(entry.path().string());
+    ASSERT_EQ(static_cast<int>(frames.size()), steps) << name;
+    EXPECT_EQ(frames[0].garment, "cloth");
+    EXPECT_EQ(frames[0].vertices.rows(), 81);
+    EXPECT_NEAR(frames[1].stamp - frames[0].stamp, 1.0 / 15.0, 1e-6);
+    EXPECT_NEAR(frames[0].stamp, 100.0 + 1.0 / 15.0, 1e-6);  // the hand bag's start + one step
   }
   EXPECT_EQ(files, 1);
 }

@@ -66,6 +66,11 @@ struct StressOptions {
   /// When not empty, the run's steps CSV (StepsCsv: one row per garment per step, settles
   /// included: steps 1 to settle_frames are the first settle), renamed into place at the end.
   std::string steps_csv;
+  /// When not empty, the run's garment bag (hood_cloth/GarmentMesh, one message per garment per
+  /// step, stamped from the motion's start; as hood_sim writes), renamed into place at the end:
+  /// to look at a failure in rviz. A long network run's bag is large (about 60 MB per 1000 steps
+  /// of the skirt).
+  std::string bag;
 };
 
 /// One garment of one scene under one condition with one solver.
@@ -160,6 +165,8 @@ struct StressCommandOptions {
   /// When not empty, a folder that gets each run's steps CSV, named
   /// SCENE_MOTION_CONDITION_SOLVER.steps.csv ('/' in a condition's name as '-', '*' as 'x').
   std::string steps_csv_dir;
+  /// When not empty, a folder that gets each run's garment bag, SCENE_MOTION_CONDITION_SOLVER.bag.
+  std::string bag_dir;
   StressOptions suite;
 };
 /// Runs the cases (skipping runs already in OUTPUT.jsonl), prints the table, writes the files.
