@@ -21,7 +21,9 @@ solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # (add precision: bfloat16 for the engine's BF16 kernels where the CPU has AVX512_BF16: about
 # 1.5x faster at HOOD's size, accelerations within ~1.5e-2 of float32's; README, inference engine)
 # (add refine_iterations: N to run N Newton iterations from the network's step on the same
-# potential, the network as Newton's initial guess: each costs about one reference iteration)
+# potential, the network as Newton's initial guess: each costs about one reference iteration;
+# and refine_contact_rounds: R to refresh the contacts after them as contact_rounds does for
+# Newton, N more iterations per round that adds contacts: none where nothing is inside the body)
 # Optional, defaults shown (sim/scene_config.h): the rest switch (both solvers) holds a still
 # garment with no solver run until its pins or the body near it move; the fallback guard
 # (network solver) replaces a network step that is not finite, overstretched or deep in the

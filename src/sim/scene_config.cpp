@@ -283,13 +283,14 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     check_keys(s, w,
                {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
                 "max_line_search", "contact_rounds", "weights", "threads", "report_energy",
-                "precision", "refine_iterations"});
+                "precision", "refine_iterations", "refine_contact_rounds"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
     read_opt(s, "report_energy", w, cfg.network.report_energy);
     read_opt(s, "precision", w, cfg.network.precision);
     read_opt(s, "refine_iterations", w, cfg.network.refine_iterations);
+    read_opt(s, "refine_contact_rounds", w, cfg.network.refine_contact_rounds);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
@@ -415,6 +416,10 @@ void SceneConfig::validate() const {
   if (network.refine_iterations < 0 || network.refine_iterations > 100) {
     top.sub("solver.refine_iterations")
         .fail(fmt::format("{} is not in [0, 100]", network.refine_iterations));
+  }
+  if (network.refine_contact_rounds < 0 || network.refine_contact_rounds > 100) {
+    top.sub("solver.refine_contact_rounds")
+        .fail(fmt::format("{} is not in [0, 100]", network.refine_contact_rounds));
   }
   const auto rw = top.sub("rest");
   if (rest.still_steps < 1)

@@ -166,7 +166,7 @@ Simulator::Simulator(const SceneModel& model) : model_(model) {
     work_[g].solver = NewtonSolver(model.config.newton);
     NewtonOptions refine = model.config.newton;
     refine.max_iterations = std::max(1, model.config.network.refine_iterations);
-    refine.contact_rounds = 0;
+    refine.contact_rounds = model.config.network.refine_contact_rounds;
     work_[g].refine = NewtonSolver(refine);
   }
   if (model.config.solver == "network") {
@@ -443,7 +443,8 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     state.last_reports[g].energy_reported = prepared_[g] != 0;
     if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
     if (model_.config.network.refine_iterations > 0) {
-      r = w.refine.solve(*w.potential, w.inputs, w.x_next);
+      r = solve_with_contact_refresh(w.refine, *w.potential, w.inputs,
+                                     bvh_built_ ? &bvh_next_ : nullptr, w.x_next);
       r.seconds += seconds;
       r.converged = true;
       continue;

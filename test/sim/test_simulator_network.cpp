@@ -2,6 +2,7 @@
 // small random model (test/common/random_model.h; no trained model needed) steps without NaN,
 // gives exactly what InferenceEngine::predict gives on the same inputs, and reports the
 // potential at its prediction; bad weights fail at load naming the file and key.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -17,6 +18,8 @@
 #include "../common/grid_mesh.h"
 #include "../common/random_model.h"
 #include "../common/temp_dir.h"
+#include "hood_cloth/body/body_model.h"
+#include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/mesh/topology.h"
 #include "hood_cloth/model/engine.h"
 #include "hood_cloth/sim/simulator.h"
@@ -259,6 +262,49 @@ TEST(NetworkSolver, RefineIterationsTakeTheStepToNewtonsMinimum) {
   const NetworkScene bad(", refine_iterations: -1");
   const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
   EXPECT_NE(e.find("solver.refine_iterations"), std::string::npos) << e;
+  EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
+}
+
+// solver.refine_contact_rounds: a box that was far from the cloth at t is over it at t+1, its
+// bottom face below the cloth (the case of a body part sweeping into the cloth within one
+// step). The refined step holds the contacts of t (none with the box) and leaves the cloth inside
+// it; with the refresh the free vertices are pushed out through the bottom face.
+TEST(NetworkSolver, RefineContactRoundsPushTheRefinedStepOutOfTheBody) {
+  for (int rounds : {0, 6}) {
+    const NetworkScene s(fmt::format(", refine_iterations: 20, refine_contact_rounds: {}", rounds));
+    const SceneConfig config = SceneConfig::load(s.scene);
+    EXPECT_EQ(config.network.refine_contact_rounds, rounds);
+    SceneModel model = SceneModel::build(config);
+    TriMesh box = make_box(Vec3(0.3, 0.3, 0.1));
+    box.vertices.col(0).array() += 0.08;
+    box.vertices.col(1).array() += 0.08;
+    // From z = -0.006 up: the cloth (at 0.012, falling some 11 mm in this first step) inside.
+    box.vertices.col(2).array() += -0.006 + 0.05;
+    model.body_faces = box.faces;
+    model.body_rest = box.vertices;
+    model.body_rest.col(0).array() += 0.5;  // at t, beyond the contact search radius
+    Simulator sim(model);
+    SceneState state;
+    sim.reset(state);
+    BodyFrame next = rest_frame(model);
+    next.time = model.config.dt;
+    next.body = box.vertices;
+    sim.step(state, next);
+    const GarmentStepReport& r = state.last_reports[0];  // the cloth
+    ASSERT_TRUE(r.finite);
+    EXPECT_GT(r.newton.iterations, 0);
+    if (rounds == 0) {
+      EXPECT_EQ(r.newton.contacts_added, 0);
+      EXPECT_GT(r.max_free_penetration, 3e-3);  // left inside
+    } else {
+      EXPECT_GT(r.newton.contacts_added, 0);
+      EXPECT_GE(r.newton.contact_rounds, 1);
+      EXPECT_LT(r.max_free_penetration, 1e-4);  // out, through the bottom face
+    }
+  }
+  const NetworkScene bad(", refine_iterations: 1, refine_contact_rounds: 101");
+  const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+  EXPECT_NE(e.find("solver.refine_contact_rounds"), std::string::npos) << e;
   EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
 }
 

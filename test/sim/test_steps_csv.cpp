@@ -102,9 +102,10 @@ TEST(StepsCsv, RowsNameTheWorstEdgesOfEachStep) {
     } else {
       EXPECT_EQ(cells[column("compression_v0")], "-1") << line;
     }
-    // No body: no link is named.
+    // No body: no link is named, no vertex counted inside.
     EXPECT_EQ(cells[column("compression_link")], "") << line;
     EXPECT_EQ(cells[column("stretch_link")], "") << line;
+    EXPECT_EQ(cells[column("inside_vertices")], "-1") << line;
   }
   EXPECT_EQ(rows, 8);
   EXPECT_GT(compressed_rows, 0);

@@ -163,6 +163,8 @@ TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
   };
   const int stretch_link = column("stretch_link"), distance = column("stretch_link_distance_mm");
   const int compressed = column("compression_v0"), compression_link = column("compression_link");
+  const int inside = column("inside_vertices");
+  ASSERT_GE(inside, 0) << line;
   ASSERT_GE(column("deepest_link"), 0) << line;
   ASSERT_GE(stretch_link, 0) << line;
   ASSERT_GE(distance, 0) << line;
@@ -180,6 +182,7 @@ TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
     const double mm = std::stod(cells[static_cast<size_t>(distance)]);
     EXPECT_GT(mm, -2.0) << line;
     EXPECT_LT(mm, 10.0) << line;
+    EXPECT_EQ(cells[static_cast<size_t>(inside)], "0") << line;  // on the plate, not in it
     if (cells[static_cast<size_t>(compressed)] != "-1") {
       ++compressed_rows;
       EXPECT_EQ(cells[static_cast<size_t>(compression_link)], "plate") << line;

@@ -71,11 +71,19 @@ struct NetworkSolverConfig {
   std::string precision = "float32";
   /// Newton iterations run from the network's step on the same incremental potential (the
   /// network as the reference solver's initial guess; solver.max_line_search and the tolerances
-  /// apply, contacts are not refreshed): 0, the default, publishes the network's step itself.
+  /// apply; contacts refreshed only with refine_contact_rounds): 0, the default, publishes the
+  /// network's step itself.
   /// Each iteration costs an assembly and one or two sparse Cholesky factorizations (the exact
   /// Hessian first, the projected one where it is not positive definite): measured, about twice
   /// a reference iteration from coasting. Scene key `solver: {refine_iterations: ...}`, 0 - 100.
   int refine_iterations = 0;
+  /// Contact refresh rounds after the refinement (NewtonOptions::contact_rounds,
+  /// solve_with_contact_refresh): each gives the free vertices the refined step left inside the
+  /// body a contact with the face nearest them at t+1 and runs refine_iterations more from it; a
+  /// round that adds none ends them, so steps with nothing inside cost nothing more. 0, the
+  /// default, keeps the method's contacts (the nearest face at t). Scene key
+  /// `solver: {refine_contact_rounds: ...}`, 0 - 100; used only with refine_iterations > 0.
+  int refine_contact_rounds = 0;
 };
 
 /// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and

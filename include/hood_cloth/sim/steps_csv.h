@@ -1,7 +1,8 @@
 // The per-step CSV of hood_sim and hood_stress (--steps-csv): one row per garment per step with
 // the solver's work (Newton iterations, residual, contacts the refresh added), the most
-// stretched and the most compressed edge with the body link nearest each, and the deepest vertex
-// inside the body. What a run's summary gives as maxima, this says when and where.
+// stretched and the most compressed edge with the body link nearest each, the deepest vertex
+// inside the body and how many vertices are inside it (count_inside: hood_eval's measure). What a
+// run's summary gives as maxima, this says when and where.
 #pragma once
 
 #include <fstream>
