@@ -2,7 +2,7 @@
 // held-out garment (one-step energy ratio, rollouts, baselines). Prints a table, writes JSON.
 //   hood_eval --config config/train/default.yaml --model out/train/model.safetensors
 //             [--output eval.json] [--csv one_step.csv] [--frames 300] [--garments cape,skirt]
-//             [--refine-iterations 1,3]
+//             [--refine-iterations 1,3] [--refine-contact-rounds 6] [--motions NAME,...]
 #include <CLI/CLI.hpp>
 
 #include <fstream>
@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   int frames = 0;
   std::vector<std::string> garments;
   std::vector<int> refine_iterations;
+  std::vector<std::string> motions;
+  int refine_contact_rounds = -1;
   app.add_option("--config", config_path, "training configuration (YAML; its evaluation keys)")
       ->required();
   app.add_option("--model", model_path, "model file written by hood_train")->required();
@@ -31,12 +33,19 @@ int main(int argc, char** argv) {
                  "Newton iterations from the network's step, one method each (network_newton_K; "
                  "default: the config's)")
       ->delimiter(',');
+  app.add_option("--refine-contact-rounds", refine_contact_rounds,
+                 "also roll out each network_newton_K with this many contact refresh rounds "
+                 "(network_newton_K_refresh; default: the config's)");
+  app.add_option("--motions", motions, "held-out motions to evaluate (default: all)")
+      ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
   try {
     hood_cloth::TrainConfig config = hood_cloth::TrainConfig::load(config_path);
     if (frames > 0) config.eval.rollout_frames = frames;
     if (!garments.empty()) config.eval.garments = garments;
     if (!refine_iterations.empty()) config.eval.refine_iterations = refine_iterations;
+    if (refine_contact_rounds >= 0) config.eval.refine_contact_rounds = refine_contact_rounds;
+    if (!motions.empty()) config.eval.motions = motions;
     for (int& f : config.eval.compare_frames) f = std::min(f, config.eval.rollout_frames);
     config.validate();
     const hood_cloth::EvalResult result =

@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 
 #include "hood_cloth/model/engine.h"
@@ -60,8 +61,23 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
   NetworkPredictor predictor(model);
   const TrainingData data(config.eval.garments, model.config, skinning_options(config),
                           std::move(motions));
-  const std::vector<int> held_out = data.motion_indices(true);
+  std::vector<int> held_out = data.motion_indices(true);
   if (held_out.empty()) throw TrainError("hood_eval: the default scene has no held-out motions");
+  if (!config.eval.motions.empty()) {
+    std::vector<int> chosen;
+    for (const std::string& name : config.eval.motions) {
+      const auto it = std::find_if(held_out.begin(), held_out.end(),
+                                   [&](int m) { return data.motions()[m].name == name; });
+      if (it == held_out.end()) {
+        std::string known;
+        for (int m : held_out) known += " " + data.motions()[m].name;
+        throw TrainError(
+            fmt::format("hood_eval: '{}' is not a held-out motion (held out:{})", name, known));
+      }
+      chosen.push_back(*it);
+    }
+    held_out = chosen;
+  }
   NewtonSolver newton;
   // Newton stopped after k iterations: the run-time / error ladder of the reference solver.
   std::vector<std::pair<std::string, NewtonSolver>> truncated;
@@ -76,6 +92,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
     NewtonOptions o;
     o.max_iterations = k;
     refiners.emplace_back(fmt::format("network_newton_{}", k), NewtonSolver(o));
+  }
+  // The same with the contact refresh after the iterations (rollouts only).
+  std::vector<std::pair<std::string, NewtonSolver>> refreshed;
+  for (int k :
+       config.eval.refine_contact_rounds > 0 ? config.eval.refine_iterations : std::vector<int>{}) {
+    NewtonOptions o;
+    o.max_iterations = k;
+    o.contact_rounds = config.eval.refine_contact_rounds;
+    refreshed.emplace_back(fmt::format("network_newton_{}_refresh", k), NewtonSolver(o));
   }
   // The product's runtime (parity with the libtorch network: test_train EngineParity).
   InferenceEngine engine(model);
@@ -247,6 +272,21 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       }
       for (auto& [name, solver] : refiners) {
         methods.emplace_back(name, truncated_from(&solver, network));
+      }
+      for (auto& [name, solver] : refreshed) {
+        methods.emplace_back(name, [solver = &solver, network](Sequence& s) {
+          Points x = network(s);
+          if (!x.allFinite()) return x;
+          // Refreshed against the body at t+1, as Simulator::step does.
+          const BodyFrames& body = s.step_inputs().body;
+          std::optional<TriangleBVH> next;
+          if (body.at_next != nullptr && body.faces != nullptr && body.faces->rows() > 0) {
+            next.emplace(*body.at_next, *body.faces);
+          }
+          solve_with_contact_refresh(*solver, s.mutable_potential(), s.step_inputs(),
+                                     next ? &*next : nullptr, x);
+          return x;
+        });
       }
       for (const auto& [name, method] : methods) {
         say(fmt::format("{} on {}: {} rollout", c.garment, c.motion, name));

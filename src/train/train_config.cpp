@@ -215,6 +215,8 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   ev.get("compare_frames", &c.eval.compare_frames);
   ev.get("one_step_samples", &c.eval.one_step_samples);
   ev.get("refine_iterations", &c.eval.refine_iterations);
+  ev.get("refine_contact_rounds", &c.eval.refine_contact_rounds);
+  ev.get("motions", &c.eval.motions);
   ev.finish();
   top.finish();
 
@@ -301,6 +303,9 @@ void TrainConfig::validate() const {
     require(std::count(eval.refine_iterations.begin(), eval.refine_iterations.begin() + i, k) == 0,
             f, fmt::format("evaluation.refine_iterations: {} appears twice", k));
   }
+  require(eval.refine_contact_rounds >= 0 && eval.refine_contact_rounds <= 100, f,
+          fmt::format("evaluation.refine_contact_rounds: {} is outside [0, 100]",
+                      eval.refine_contact_rounds));
   for (int k : eval.compare_frames) {
     require(k >= 1 && k <= eval.rollout_frames, f,
             fmt::format("evaluation.compare_frames: {} is outside [1, rollout_frames]", k));
@@ -392,6 +397,8 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "compare_frames" << YAML::Value << YAML::Flow << eval.compare_frames;
   out << YAML::Key << "one_step_samples" << YAML::Value << eval.one_step_samples;
   out << YAML::Key << "refine_iterations" << YAML::Value << YAML::Flow << eval.refine_iterations;
+  out << YAML::Key << "refine_contact_rounds" << YAML::Value << eval.refine_contact_rounds;
+  out << YAML::Key << "motions" << YAML::Value << YAML::Flow << eval.motions;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

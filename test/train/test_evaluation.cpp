@@ -129,6 +129,35 @@ evaluation:
   }
   EXPECT_EQ(j["energy_split"].size(), energy_split(r).size());
   EXPECT_NE(eval_table(r).find("median energy at stake"), std::string::npos);
+
+  // One held-out motion by name, with the refreshed refinement among the rollouts only.
+  TrainConfig one = c;
+  one.eval.motions = {r.cases.back().motion};
+  one.eval.refine_iterations = {1};
+  one.eval.refine_contact_rounds = 2;
+  one.validate();
+  const EvalResult only = evaluate(one, dir.file("model.safetensors"), nullptr);
+  ASSERT_EQ(only.cases.size(), 1u);
+  EXPECT_EQ(only.cases[0].motion, r.cases.back().motion);
+  std::set<std::string> only_rollouts, only_one_step;
+  for (const RolloutStats& s : only.cases[0].rollouts) {
+    only_rollouts.insert(s.method);
+    EXPECT_EQ(s.nonfinite_frames, 0) << s.method;
+  }
+  for (const OneStepStats& s : only.cases[0].one_step) only_one_step.insert(s.method);
+  EXPECT_TRUE(only_rollouts.count("network_newton_1_refresh"));
+  EXPECT_FALSE(only_one_step.count("network_newton_1_refresh"));
+  // An unknown motion is named with the held-out ones.
+  one.eval.motions = {"no_such_motion"};
+  try {
+    evaluate(one, dir.file("model.safetensors"), nullptr);
+    FAIL() << "an unknown motion was accepted";
+  } catch (const TrainError& e) {
+    EXPECT_NE(std::string(e.what()).find("'no_such_motion' is not a held-out motion"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find(r.cases.back().motion), std::string::npos) << e.what();
+  }
 }
 
 // The split pools a garment's motions, cuts at the median gap of coasting's samples, and gives

@@ -82,6 +82,8 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("evaluation: {compare_frames: [400]}", "compare_frames");
   expect("evaluation: {refine_iterations: [0]}", "refine_iterations: 0 is outside [1, 100]");
   expect("evaluation: {refine_iterations: [2, 2]}", "refine_iterations: 2 appears twice");
+  expect("evaluation: {refine_contact_rounds: 101}",
+         "refine_contact_rounds: 101 is outside [0, 100]");
   expect("network: [1, 2]", "'network' must be a map");
   expect("data: {rest_start_probability: 1.5}", "rest_start_probability must be in [0, 1]");
   expect("data: {moving_starts: false, rest_start_probability: 0.5}", "needs data.moving_starts");

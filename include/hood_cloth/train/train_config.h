@@ -50,6 +50,14 @@ struct EvalConfig {
   /// rollout): the network as the reference solver's initial guess, as the scene key
   /// solver.refine_iterations runs it. Each in [1, 100], no repeats; empty: none.
   std::vector<int> refine_iterations{1};
+  /// When > 0, the rollouts also run each network_newton_K with up to this many rounds of
+  /// contact refresh after its iterations ("network_newton_K_refresh", as the scene key
+  /// solver.refine_contact_rounds runs it; NewtonOptions::contact_rounds). Its one-step figures
+  /// are network_newton_K's (r is measured on the method's potential, the contacts at t). In
+  /// [0, 100].
+  int refine_contact_rounds = 0;
+  /// Held-out motions evaluated, by name; empty: all of them. An unknown name is an error.
+  std::vector<std::string> motions;
 };
 
 /// Everything hood_train reads.
