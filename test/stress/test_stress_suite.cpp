@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -86,6 +87,18 @@ StressOptions short_options() {
   StressOptions o;
   o.settle_frames = 60;
   o.event_every = 10;
+  return o;
+}
+
+// The command on the suite's scene: Newton only, `conditions` for `frames` motion frames.
+StressCommandOptions newton_command(const SuiteScene& s, std::vector<std::string> conditions,
+                                    int frames) {
+  StressCommandOptions o;
+  o.cases = {s.scene};
+  o.conditions = std::move(conditions);
+  o.solvers = {"newton"};
+  o.newton_frames = frames;
+  o.suite = short_options();
   return o;
 }
 
@@ -279,14 +292,9 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
 
 TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
   const SuiteScene s;
-  StressCommandOptions o;
-  o.cases = {s.scene};
-  o.conditions = {"speed_1x", "jerk_0.25m"};
-  o.solvers = {"newton"};
-  o.newton_frames = 30;
+  StressCommandOptions o = newton_command(s, {"speed_1x", "jerk_0.25m"}, 30);
   o.output = s.dir.file("out/stress");
   o.steps_csv_dir = s.dir.file("out/steps");
-  o.suite = short_options();
   ASSERT_EQ(run_stress_command(o), 0);
   EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
   EXPECT_EQ(count_lines(o.output + ".csv"), 3);
@@ -339,14 +347,9 @@ TEST(StressSuite, TheCommandResumesFromItsResultsFile) {
 // message per step, stamped one step apart from the motion's start), under file-name-safe names.
 TEST(StressSuite, EachRunGetsItsStepsCsvAndBag) {
   const SuiteScene s;
-  StressCommandOptions o;
-  o.cases = {s.scene};
-  o.conditions = {"dt_1/15"};
-  o.solvers = {"newton"};
-  o.newton_frames = 15;
+  StressCommandOptions o = newton_command(s, {"dt_1/15"}, 15);
   o.steps_csv_dir = s.dir.file("steps");
   o.bag_dir = s.dir.file("bags");
-  o.suite = short_options();
   ASSERT_EQ(run_stress_command(o), 0);
   const int steps = 2 * o.suite.settle_frames + 15;
   int files = 0;
