@@ -351,6 +351,7 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
       report.max_penetration = deepest.depth;
       report.max_free_penetration = deepest_free.depth;
       report.deepest_vertex = deepest.vertex;
+      report.inside_vertices = deepest.inside;
     };
     measure();
     report.fallback = false;
@@ -521,7 +522,8 @@ Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, do
   Penetration deepest, free;
   const bool want_free = cloth != nullptr && deepest_free != nullptr;
   for_each_body_distance(x, body_bvh, search_radius, [&](double d, int v) {
-    if (-d > deepest.depth) deepest = {-d, v};
+    if (d < 0) ++deepest.inside;
+    if (-d > deepest.depth) deepest = {-d, v, deepest.inside};
     if (want_free && -d > free.depth && !cloth->is_pinned(v)) free = {-d, v};
   });
   if (want_free) *deepest_free = free;
@@ -538,10 +540,7 @@ NearestLink nearest_body_link(const Vec3& point, const TriangleBVH& body_bvh,
 }
 
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {
-  int inside = 0;
-  for_each_body_distance(x, body_bvh, search_radius,
-                         [&](double d, int) { inside += d < 0 ? 1 : 0; });
-  return inside;
+  return deepest_penetration(x, body_bvh, search_radius).inside;
 }
 
 }  // namespace hood_cloth

@@ -73,9 +73,7 @@ void StepsCsv::write(const Simulator& sim, const SceneState& state) {
     const auto [stretch_link, stretch_distance] = edge_link(stretched);
     const auto [compression_link, compression_distance] = edge_link(compressed);
     // hood_eval's measure of the acceptance (its share of the vertices per frame); -1: no body.
-    const int inside = body != nullptr && r.finite
-                           ? count_inside(x, *body, model_.config.physics.contact_search_radius)
-                           : -1;
+    const int inside = body != nullptr && r.finite ? r.inside_vertices : -1;
     const double residual = r.newton.initial_gradient_norm > 0
                                 ? r.newton.gradient_norm / r.newton.initial_gradient_norm
                                 : 0.0;

@@ -250,11 +250,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   std::optional<StepsCsv> steps_csv;
   if (!options.steps_csv.empty()) steps_csv.emplace(model, options.steps_csv);
   std::optional<GarmentBagWriter> bag;
-  if (!options.bag.empty()) {
-    const std::filesystem::path folder = std::filesystem::path(options.bag).parent_path();
-    if (!folder.empty()) std::filesystem::create_directories(folder);
-    bag.emplace(options.bag, model.config.body.world_frame);
-  }
+  if (!options.bag.empty()) bag.emplace(options.bag, model.config.body.world_frame);
   const double start_stamp = motion.motion().start_stamp;
   BodyFrame frame;
   const Vec3 x_axis = Vec3::UnitX();

@@ -103,6 +103,7 @@ struct GarmentStepReport {
   /// m, the same over the free vertices: what a solver can change (the fallback guard's bound
   /// is on it); above max_penetration's only where a pin's target is inside the body.
   double max_free_penetration = 0;
+  int inside_vertices = 0;     ///< garment vertices inside the body (count_inside())
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
@@ -220,13 +221,15 @@ std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Poin
 /// Deepest penetration (m, >= 0) of garment vertices into the body, via nearest face normals.
 double max_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius);
 /// The deepest vertex of x inside the body (as max_penetration()): depth (m, >= 0) and vertex
-/// (-1 when none is inside).
+/// (-1 when none is inside), and how many vertices are inside (as count_inside()).
 struct Penetration {
   double depth = 0;
   int vertex = -1;
+  int inside = 0;
 };
 /// With `cloth` and `deepest_free` given, *deepest_free gets the same over the cloth's free
-/// vertices only (a pinned vertex follows its frame, and no solver can move it out of the body).
+/// vertices only (a pinned vertex follows its frame, and no solver can move it out of the body);
+/// its `inside` is not counted (0).
 Penetration deepest_penetration(const Points& x, const TriangleBVH& body_bvh, double search_radius,
                                 const ClothModel* cloth = nullptr,
                                 Penetration* deepest_free = nullptr);
