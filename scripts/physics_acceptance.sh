@@ -7,7 +7,7 @@
 # stretch). The strain bar is on stretch, what the cloth's membrane resists; compression is
 # listed beside it: edges shorten where the cloth buckles into folds finer than its mesh.
 # GARMENTS, MOTIONS (space-separated names) and HOOD_FRAMES (0 = whole motion) narrow it.
-# Run after scripts/build.sh. The skirt takes seconds per step: hours in all on one core.
+# HOOD_SIM names another hood_sim binary. Run after scripts/build.sh. The skirt takes seconds per step: hours in all on one core.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "${here}/env.sh"
@@ -15,7 +15,7 @@ export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1  # one core per run: runs may go
 out=${OUT:-${HOOD_REPO}/bench/results/physics_acceptance}
 garments=${GARMENTS-"tube_top cape skirt towel"}  # GARMENTS= only re-tabulates
 motions=${MOTIONS:-"walk_in_place arm_raises torso_twist bow side_stretch cmu_131_01_walk"}
-sim="${HOOD_WS}/devel/lib/hood_cloth/hood_sim"
+sim="${HOOD_SIM:-${HOOD_WS}/devel/lib/hood_cloth/hood_sim}"  # HOOD_SIM: another build of it
 tmp=$(mktemp -d)
 trap 'rm -rf "${tmp}"' EXIT
 mkdir -p "${out}"

@@ -14,6 +14,12 @@ solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # (contact_rounds: 6 is the default: a step whose solution is inside a body face the cloth was
 # not held against, as where a shin swings up into a hem within one step, is solved again with
 # that face's contact; 0 keeps the method's contacts, the nearest body face at t)
+# (max_substeps: 8, substep_strain: 0.1 are the defaults: a step in which an edge's stretch
+# grows by more than 10%, as where a hand flings the cloth, is solved again as 2, 4 or 8
+# substeps with the body interpolated between its frames; max_substeps: 1 turns that off)
+# (a pin set's target that its rigid offset carries inside the body, as the abdomen flexing into
+# the waistband, is lifted onto the body's surface; `outside_body: false` on the pin set in the
+# garment file keeps the rigid offset)
 # The trained network instead (or hood_sim --solver network --weights MODEL):
 # solver: {type: network, weights: package://hood_cloth/models/default/model.safetensors, threads: 1}
 # (add report_energy: false to skip the potential's energy and gradient at each prediction, a

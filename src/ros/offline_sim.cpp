@@ -46,6 +46,9 @@ struct GarmentStats {
   double energy = 0, gradient_norm = 0;         // sums over the steps that report them (J, J/m)
   long energy_steps = 0;                        // those steps (solver.report_energy)
   long refresh_steps = 0, contacts_added = 0;   // Newton's contact refresh (contact_rounds)
+  long pin_lift_steps = 0;                      // steps with a pin target lifted out of the body
+  long substep_steps = 0, max_substeps = 1;     // Newton steps solved in substeps
+  double max_pin_lift = 0;                      // m
   void add(const GarmentStepReport& r) {
     if (r.energy_reported) {
       energy += r.newton.energy.total();
@@ -59,6 +62,10 @@ struct GarmentStats {
     unconverged += r.newton.converged ? 0 : 1;
     refresh_steps += r.newton.contact_rounds > 0 ? 1 : 0;
     contacts_added += r.newton.contacts_added;
+    pin_lift_steps += r.pins_lifted > 0 ? 1 : 0;
+    substep_steps += r.substeps > 1 ? 1 : 0;
+    max_substeps = std::max<long>(max_substeps, r.substeps);
+    max_pin_lift = std::max(max_pin_lift, r.max_pin_lift);
     iterations += r.newton.iterations;
     max_iterations = std::max(max_iterations, double(r.newton.iterations));
     seconds += r.newton.seconds;
@@ -193,7 +200,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
            {"max_edge_stretch", s.max_stretch},
            {"max_edge_compression", s.max_compression},
            {"nan_steps", s.nan_steps},
-           {"asleep_steps", s.asleep_steps}};
+           {"asleep_steps", s.asleep_steps},
+           // Pin targets the rigid offset put inside the body, lifted out (outside_body).
+           {"pin_lift_steps", s.pin_lift_steps},
+           {"max_pin_lift_mm", 1e3 * s.max_pin_lift}};
     if (network) {
       // The batch's prediction time (shared by the garments), and how far the predictions are
       // from the implicit step's optimum (the potential's gradient over the free DOFs).
@@ -211,6 +221,9 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       // contact_rounds), and the contacts added for them.
       out["contact_refresh_steps"] = s.refresh_steps;
       out["contacts_added"] = s.contacts_added;
+      // Steps whose motion was too fast for one implicit step (solver.substep_strain).
+      out["substep_steps"] = s.substep_steps;
+      out["max_substeps"] = s.max_substeps;
     }
     fmt::print(
         "{:<12} {:>6} {:>6} {:>6} {:>10.1f} {:>7.2f}mm {:>7.1f}% {:>7.1f}% {:>5} {:>11.4g}\n", name,

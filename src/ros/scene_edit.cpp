@@ -113,7 +113,8 @@ void attach_pin_set(SceneModel& model, int garment, PinSet pin) {
   pins.push_back(pin);
   ClothModel cloth = rebuild_cloth(g, g.cloth.material, pins);
   auto& gc = model.config.garments[static_cast<size_t>(garment)];
-  gc.pins.push_back({pin.name, model.frame_names[static_cast<size_t>(pin.frame)], pin.vertices});
+  gc.pins.push_back({pin.name, model.frame_names[static_cast<size_t>(pin.frame)], pin.vertices,
+                     pin.outside_body});
   g.pins = std::move(pins);
   g.cloth = std::move(cloth);
   build_garment_graph(model, garment);  // the network sees the new pinned vertices

@@ -158,10 +158,11 @@ void read_garment_keys(const YAML::Node& node, const Where& where, const Resolve
     for (size_t i = 0; i < node["pins"].size(); ++i) {
       const auto& p = node["pins"][i];
       const auto w = pw.sub(std::to_string(i));
-      check_keys(p, w, {"name", "frame", "vertices"});
+      check_keys(p, w, {"name", "frame", "vertices", "outside_body"});
       PinSetConfig pin;
       read_opt(p, "name", w, pin.name);
       read_opt(p, "frame", w, pin.frame);
+      read_opt(p, "outside_body", w, pin.outside_body);
       if (!p["vertices"] || !p["vertices"].IsSequence()) w.fail("'vertices' must be a list");
       for (const auto& v : p["vertices"]) pin.vertices.push_back(read<int>(v, w.sub("vertices")));
       g.pins.push_back(std::move(pin));
@@ -280,10 +281,11 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
   if (root["solver"]) {
     const auto& s = root["solver"];
     const auto w = top.sub("solver");
-    check_keys(s, w,
-               {"type", "max_iterations", "relative_tolerance", "absolute_tolerance",
-                "max_line_search", "contact_rounds", "weights", "threads", "report_energy",
-                "precision", "refine_iterations", "refine_contact_rounds"});
+    check_keys(
+        s, w,
+        {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
+         "contact_rounds", "weights", "threads", "report_energy", "precision", "refine_iterations",
+         "refine_contact_rounds", "max_substeps", "substep_strain"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
@@ -296,6 +298,8 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
     read_opt(s, "max_line_search", w, cfg.newton.max_line_search);
     read_opt(s, "contact_rounds", w, cfg.newton.contact_rounds);
+    read_opt(s, "max_substeps", w, cfg.substeps.max);
+    read_opt(s, "substep_strain", w, cfg.substeps.strain);
   }
   if (root["rest"]) {
     const auto& r = root["rest"];
@@ -420,6 +424,12 @@ void SceneConfig::validate() const {
   if (network.refine_contact_rounds < 0 || network.refine_contact_rounds > 100) {
     top.sub("solver.refine_contact_rounds")
         .fail(fmt::format("{} is not in [0, 100]", network.refine_contact_rounds));
+  }
+  if (substeps.max < 1 || substeps.max > 64) {
+    top.sub("solver.max_substeps").fail(fmt::format("{} is not in [1, 64]", substeps.max));
+  }
+  if (!std::isfinite(substeps.strain) || substeps.strain <= 0) {
+    top.sub("solver.substep_strain").fail(fmt::format("{} is not > 0", substeps.strain));
   }
   const auto rw = top.sub("rest");
   if (rest.still_steps < 1)

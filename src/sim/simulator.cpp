@@ -58,6 +58,7 @@ SceneModel SceneModel::build(const SceneConfig& config) {
                         config.path, gc.name, pc.name, pc.frame));
       }
       pin.vertices = pc.vertices;
+      pin.outside_body = pc.outside_body;
       pin.local.resize(static_cast<Eigen::Index>(pin.vertices.size()), 3);
       const Isometry inv = rest.frames[static_cast<size_t>(pin.frame)].inverse();
       for (size_t i = 0; i < pin.vertices.size(); ++i) {
@@ -158,6 +159,41 @@ void pose_body_frame(const SceneModel& model, const Eigen::VectorXd& q, const Is
   }
 }
 
+void interpolate_body_frame(const SceneModel& model, const BodyFrame& a, const BodyFrame& b,
+                            double s, BodyFrame& out) {
+  if (a.frames.size() != b.frames.size() || a.body.rows() != b.body.rows()) {
+    throw Error(
+        fmt::format("interpolate_body_frame: frames of {} and {} poses, {} and {} body "
+                    "vertices",
+                    a.frames.size(), b.frames.size(), a.body.rows(), b.body.rows()));
+  }
+  out.time = (1 - s) * a.time + s * b.time;
+  out.frames.resize(a.frames.size());
+  for (size_t i = 0; i < a.frames.size(); ++i) {
+    const Eigen::Quaterniond qa(a.frames[i].rotation()), qb(b.frames[i].rotation());
+    Isometry pose = Isometry::Identity();
+    pose.linear() = qa.slerp(s, qb).toRotationMatrix();
+    pose.translation() = (1 - s) * a.frames[i].translation() + s * b.frames[i].translation();
+    out.frames[i] = pose;
+  }
+  out.body.resize(b.body.rows(), 3);
+  const std::vector<int>* vertex_link = model.body ? &model.body->vertex_link() : nullptr;
+  const auto links = static_cast<size_t>(model.num_body_links);
+  for (Eigen::Index v = 0; v < b.body.rows(); ++v) {
+    const int link = vertex_link != nullptr && static_cast<size_t>(v) < vertex_link->size()
+                         ? (*vertex_link)[static_cast<size_t>(v)]
+                         : -1;
+    if (link >= 0 && static_cast<size_t>(link) < links) {
+      // Rigid in its link: the vertex at b in the link's frame, posed at s.
+      const auto l = static_cast<size_t>(link);
+      const Vec3 local = b.frames[l].inverse() * Vec3(b.body.row(v).transpose());
+      out.body.row(v) = (out.frames[l] * local).transpose();
+    } else {
+      out.body.row(v) = (1 - s) * a.body.row(v) + s * b.body.row(v);
+    }
+  }
+}
+
 Simulator::Simulator(const SceneModel& model) : model_(model) {
   work_.resize(model.garments.size());
   for (size_t g = 0; g < model.garments.size(); ++g) {
@@ -226,6 +262,95 @@ bool Simulator::inputs_still(const SceneState& state, const BodyFrame& next, int
   return fastest2 < limit2;
 }
 
+void Simulator::set_pin_targets(size_t garment, const Points& x_curr,
+                                const std::vector<Isometry>& frames, const TriangleBVH* body_bvh,
+                                Points& targets, GarmentStepReport* report) const {
+  const PhysicsParams& physics = model_.config.physics;
+  targets = x_curr;
+  if (report != nullptr) {
+    report->pins_lifted = 0;
+    report->max_pin_lift = 0;
+  }
+  for (const auto& pin : model_.garments[garment].pins) {
+    const Isometry& frame = frames[static_cast<size_t>(pin.frame)];
+    for (size_t i = 0; i < pin.vertices.size(); ++i) {
+      Vec3 target = frame * Vec3(pin.local.row(static_cast<Eigen::Index>(i)).transpose());
+      if (body_bvh != nullptr && pin.outside_body) {
+        const double lift = lift_out_of_body(target, *body_bvh, physics.contact_search_radius,
+                                             physics.collision_eps);
+        if (lift > 0 && report != nullptr) {
+          ++report->pins_lifted;
+          report->max_pin_lift = std::max(report->max_pin_lift, lift);
+        }
+      }
+      targets.row(pin.vertices[i]) = target.transpose();
+    }
+  }
+}
+
+double Simulator::solve_in_substeps(const SceneState& state, const BodyFrame& next, size_t g, int n,
+                                    NewtonReport* report) {
+  auto& w = work_[g];
+  const ClothModel& cloth = model_.garments[g].cloth;
+  const bool has_body = model_.body_faces.rows() > 0;
+  const Points& x_curr = state.x_curr[g];
+  // The same velocity over a substep of dt / n.
+  w.sub_prev = x_curr - (x_curr - state.x_prev[g]) / n;
+  w.x_next = x_curr;
+  sub_from_ = state.body;
+  if (has_body && !sub_bvh_built_) {
+    sub_bvh_from_ = bvh_curr_;
+    sub_bvh_to_ = bvh_curr_;
+    sub_bvh_built_ = true;
+  }
+  StepInputs inputs;
+  inputs.x_prev = &w.sub_prev;
+  inputs.x_curr = &w.sub_curr;
+  inputs.pin_targets = &w.sub_pins;
+  inputs.dt = model_.config.dt / n;
+  if (has_body) {
+    inputs.body.at_t = &sub_from_.body;
+    inputs.body.at_next = &sub_to_.body;
+    inputs.body.faces = &model_.body_faces;
+    inputs.body.bvh_at_t = &sub_bvh_from_;
+  }
+  NewtonReport earlier;
+  bool converged = true;
+  double worst_growth = 0;
+  for (int k = 1; k <= n; ++k) {
+    if (k < n) {
+      interpolate_body_frame(model_, state.body, next, static_cast<double>(k) / n, sub_to_);
+    } else {
+      sub_to_ = next;
+    }
+    if (has_body) {
+      sub_bvh_from_.refit(sub_from_.body);
+      sub_bvh_to_.refit(sub_to_.body);
+    }
+    w.sub_curr.swap(w.x_next);  // x_next holds the last substep's end
+    set_pin_targets(g, w.sub_curr, sub_to_.frames, has_body ? &sub_bvh_to_ : nullptr, w.sub_pins,
+                    nullptr);
+    w.potential->prepare(inputs);
+    w.x_next = 2.0 * w.sub_curr - w.sub_prev;
+    NewtonReport r = solve_with_contact_refresh(w.solver, *w.potential, inputs,
+                                                has_body ? &sub_bvh_to_ : nullptr, w.x_next);
+    worst_growth = std::max(worst_growth, max_stretch_growth(cloth, w.sub_curr, w.x_next));
+    converged = converged && r.converged;
+    if (k < n) {
+      earlier.add_counts(r);
+      w.sub_prev.swap(w.sub_curr);
+      std::swap(sub_from_, sub_to_);
+    } else {
+      r.add_counts(earlier);
+      r.converged = converged;
+      *report = r;
+    }
+  }
+  // Leaves x_next at t+1 and sub_prev at the start of the last substep.
+  w.sub_prev.swap(w.sub_curr);
+  return worst_growth;
+}
+
 void Simulator::step(SceneState& state, const BodyFrame& next) {
   if (next.frames.size() != model_.frame_names.size()) {
     throw Error(fmt::format("Simulator::step: body frame has {} frame poses, scene has {}",
@@ -262,14 +387,9 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
     const Points& x_curr = state.x_curr[g];
-    w.pin_targets = x_curr;
-    for (const auto& pin : garment.pins) {
-      const Isometry& frame = next.frames[static_cast<size_t>(pin.frame)];
-      for (size_t i = 0; i < pin.vertices.size(); ++i) {
-        w.pin_targets.row(pin.vertices[i]) =
-            (frame * Vec3(pin.local.row(static_cast<Eigen::Index>(i)).transpose())).transpose();
-      }
-    }
+    set_pin_targets(g, x_curr, next.frames, has_body ? &bvh_next_ : nullptr, w.pin_targets,
+                    &state.last_reports[g]);
+    state.last_reports[g].substeps = 1;
     const RestConfig& rest = model_.config.rest;
     if (rest.enabled) {
       // Still means the inputs and the garment itself, for still_steps steps in a row: a
@@ -317,11 +437,29 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
     for (size_t g = 0; g < num_garments; ++g) {
       if (!awake_[g]) continue;
       auto& w = work_[g];
+      GarmentStepReport& report = state.last_reports[g];
       // Coasting: the natural first guess of an implicit step.
       w.x_next = 2.0 * state.x_curr[g] - state.x_prev[g];
-      state.last_reports[g].newton = solve_with_contact_refresh(
-          w.solver, *w.potential, w.inputs, has_body ? &bvh_next_ : nullptr, w.x_next);
-      state.last_reports[g].energy_reported = true;
+      report.newton = solve_with_contact_refresh(w.solver, *w.potential, w.inputs,
+                                                 has_body ? &bvh_next_ : nullptr, w.x_next);
+      report.energy_reported = true;
+      const SubstepConfig& sub = model_.config.substeps;
+      if (sub.max > 1 &&
+          max_stretch_growth(model_.garments[g].cloth, state.x_curr[g], w.x_next) > sub.strain) {
+        // Too fast a change for one implicit step: the same step again in finer substeps.
+        NewtonReport work = report.newton;
+        for (int n = std::min(2, sub.max);; n = std::min(2 * n, sub.max)) {
+          NewtonReport attempt;
+          const double growth = solve_in_substeps(state, next, g, n, &attempt);
+          report.substeps = n;
+          if (growth <= sub.strain || n >= sub.max) {
+            attempt.add_counts(work);
+            report.newton = attempt;
+            break;
+          }
+          work.add_counts(attempt);
+        }
+      }
     }
   }
   for (size_t g = 0; g < num_garments; ++g) {
@@ -382,7 +520,13 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
         }
       }
     }
-    state.x_prev[g].swap(state.x_curr[g]);
+    if (report.substeps > 1 && !report.fallback) {
+      // The last substep's velocity, as the x_{t-1} that gives it over a whole step.
+      const double n = report.substeps;
+      state.x_prev[g] = w.x_next - n * (w.x_next - w.sub_prev);
+    } else {
+      state.x_prev[g].swap(state.x_curr[g]);
+    }
     state.x_curr[g].swap(w.x_next);
   }
   if (has_body) std::swap(bvh_curr_, bvh_next_);
@@ -479,6 +623,18 @@ EdgeStrain edge_strain(const ClothModel& cloth, const Points& x) {
   return worst;
 }
 
+double max_stretch_growth(const ClothModel& cloth, const Points& from, const Points& to) {
+  double worst = 0;
+  for (const auto& e : cloth.topology.edges) {
+    const double rest = (cloth.rest.row(e.v0) - cloth.rest.row(e.v1)).norm();
+    if (!(rest > 0)) continue;
+    const double stretch_to = (to.row(e.v0) - to.row(e.v1)).norm() / rest - 1.0;
+    const double stretch_from = (from.row(e.v0) - from.row(e.v1)).norm() / rest - 1.0;
+    worst = std::max(worst, std::max(stretch_to, 0.0) - std::max(stretch_from, 0.0));
+  }
+  return worst;
+}
+
 double max_edge_strain(const ClothModel& cloth, const Points& x) {
   return edge_strain(cloth, x).max();
 }
@@ -537,6 +693,19 @@ NearestLink nearest_body_link(const Vec3& point, const TriangleBVH& body_bvh,
   const auto v = static_cast<size_t>(body_bvh.faces()(nf.face, 0));
   return {nf.face, v < vertex_link.size() ? vertex_link[v] : -1,
           body_bvh.face_normal(nf.face).dot(point - nf.point)};
+}
+
+double lift_out_of_body(Vec3& point, const TriangleBVH& body_bvh, double search_radius,
+                        double clearance) {
+  const Vec3 start = point;
+  for (int round = 0; round < 4; ++round) {
+    const NearestFace nf = body_bvh.nearest(point, search_radius);
+    if (nf.face < 0) break;
+    const Vec3 normal = body_bvh.face_normal(nf.face);
+    if (normal.dot(point - nf.point) >= 0) break;
+    point = nf.point + clearance * normal;
+  }
+  return (point - start).norm();
 }
 
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {

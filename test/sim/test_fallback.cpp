@@ -3,8 +3,10 @@
 // the bounds the network's step is kept; with the guard off garbage goes through.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "../common/grid_mesh.h"
 #include "../common/random_model.h"
@@ -125,38 +127,97 @@ TEST(NetworkFallback, InvalidBoundsFailNamingTheKey) {
   }
 }
 
-TEST(NetworkFallback, APinInsideTheBodyIsReportedApartFromTheFreeVertices) {
-  // A 6 x 6 cloth (2 cm spacing, z = 0) pinned at vertex 0, which a static box body holds 10 mm
-  // inside its corner: no solver can move a pinned vertex, so the guard's bound is on the free
-  // vertices' penetration, reported beside the deepest vertex's.
-  testing::TempDir dir;
+// A 6 x 6 cloth (2 cm spacing, z = 0) pinned at vertex 0 to a still frame that holds it 10 mm
+// inside the corner of a static box body (x, y up to 0.01 m): the scene text for `pin_keys`.
+std::string pin_in_box_scene(testing::TempDir& dir, const std::string& pin_keys) {
   save_mesh(testing::grid_mesh(6, 6, 0.02), dir.file("cloth.obj"));
   TriMesh box = make_box(Vec3(0.12, 0.12, 0.12));
   box.vertices.col(0).array() -= 0.05;
   box.vertices.col(1).array() -= 0.05;
   save_mesh(box, dir.file("box_0.obj"));
   save_mesh(box, dir.file("box_1.obj"));
-  const std::string scene =
-      dir.write("scene.yaml",
-                "body: {type: mesh_sequence, mesh_pattern: box_%d.obj, mesh_fps: 1}\n"
-                "frames:\n  - {name: hand}\n"
-                "garments:\n"
-                "  - name: cloth\n    mesh: cloth.obj\n"
-                "    pins: [{name: corner, frame: hand, vertices: [0]}]\n"
-                "solver: {type: newton}\n");
-  const SceneModel model = SceneModel::build(SceneConfig::load(scene));
+  return dir.write("scene.yaml",
+                   "body: {type: mesh_sequence, mesh_pattern: box_%d.obj, mesh_fps: 1}\n"
+                   "frames:\n  - {name: hand}\n"
+                   "garments:\n"
+                   "  - name: cloth\n    mesh: cloth.obj\n"
+                   "    pins: [{name: corner, frame: hand, vertices: [0]" +
+                       pin_keys +
+                       "}]\n"
+                       "solver: {type: newton}\n");
+}
+
+// Three steps of that scene with the box and the hand still: each step's report, and the
+// pinned vertex's position after each.
+struct StillSteps {
+  std::vector<GarmentStepReport> reports;
+  std::vector<Vec3> pinned;
+  double collision_eps = 0;
+};
+StillSteps three_still_steps(const std::string& pin_keys) {
+  testing::TempDir dir;
+  const SceneModel model = SceneModel::build(SceneConfig::load(pin_in_box_scene(dir, pin_keys)));
   Simulator sim(model);
   SceneState state;
   sim.reset(state);
+  StillSteps out;
+  out.collision_eps = model.config.physics.collision_eps;
   for (int k = 1; k <= 3; ++k) {
     BodyFrame f = rest_frame(model);
     f.time = k * model.config.dt;
     sim.step(state, f);
-    const GarmentStepReport& r = state.last_reports[0];
-    EXPECT_EQ(r.deepest_vertex, 0) << "step " << k;
-    EXPECT_NEAR(r.max_penetration, 0.01, 1e-9) << "step " << k;
-    EXPECT_LT(r.max_free_penetration, 2e-3) << "step " << k;
+    out.reports.push_back(state.last_reports[0]);
+    out.pinned.push_back(state.x_curr[0].row(0).transpose());
   }
+  return out;
+}
+
+TEST(NetworkFallback, APinInsideTheBodyIsReportedApartFromTheFreeVertices) {
+  // With the rigid offset kept (outside_body: false) no solver can move the pinned vertex out,
+  // so the guard's bound is on the free vertices' penetration, reported beside the deepest's.
+  const StillSteps run = three_still_steps(", outside_body: false");
+  for (const GarmentStepReport& r : run.reports) {
+    EXPECT_EQ(r.deepest_vertex, 0);
+    EXPECT_NEAR(r.max_penetration, 0.01, 1e-9);
+    EXPECT_LT(r.max_free_penetration, 2e-3);
+    EXPECT_EQ(r.pins_lifted, 0);
+  }
+}
+
+TEST(PinTargets, ATargetInsideTheBodyIsLiftedOntoItsSurface) {
+  // By default the same pin rides on the box: its target is lifted out through the nearest
+  // face (x = 0.01 or y = 0.01) to collision_eps outside, and nothing is inside the body.
+  const StillSteps run = three_still_steps("");
+  const double eps = run.collision_eps;
+  for (size_t k = 0; k < run.reports.size(); ++k) {
+    const GarmentStepReport& r = run.reports[k];
+    EXPECT_EQ(r.pins_lifted, 1) << "step " << k;
+    EXPECT_NEAR(r.max_pin_lift, 0.01 + eps, 1e-9) << "step " << k;
+    EXPECT_EQ(r.inside_vertices, 0) << "step " << k;
+    EXPECT_EQ(r.max_penetration, 0.0) << "step " << k;
+    const Vec3& p = run.pinned[k];
+    EXPECT_NEAR(std::max(p.x(), p.y()), 0.01 + eps, 1e-9) << p.transpose();
+    EXPECT_NEAR(std::min(p.x(), p.y()), 0.0, 1e-9) << p.transpose();
+    EXPECT_NEAR(p.z(), 0.0, 1e-9);
+  }
+}
+
+TEST(PinTargets, LiftOutOfBodyLeavesOutsidePointsAndClimbsOutOfCreases) {
+  // A unit box: a point outside (or beyond the search radius) does not move; one 0.1 m inside
+  // its top face is lifted to `clearance` above it.
+  const TriMesh box = make_box(Vec3(1.0, 1.0, 1.0));
+  const TriangleBVH bvh(box.vertices, box.faces);
+  Vec3 outside(0.0, 0.0, 0.7);
+  EXPECT_EQ(lift_out_of_body(outside, bvh, 1.0, 0.002), 0.0);
+  EXPECT_EQ(outside, Vec3(0.0, 0.0, 0.7));
+  Vec3 inside(0.1, -0.2, 0.4);
+  EXPECT_NEAR(lift_out_of_body(inside, bvh, 1.0, 0.002), 0.102, 1e-12);
+  EXPECT_TRUE(inside.isApprox(Vec3(0.1, -0.2, 0.502), 1e-12)) << inside.transpose();
+  // Near an edge of the box the nearest face is one of the two; the lifted point is outside
+  // both, with nothing nearer inside.
+  Vec3 corner(0.45, 0.0, 0.46);
+  EXPECT_GT(lift_out_of_body(corner, bvh, 1.0, 0.002), 0.0);
+  EXPECT_EQ(count_inside(Points(corner.transpose()), bvh, 1.0), 0) << corner.transpose();
 }
 
 }  // namespace

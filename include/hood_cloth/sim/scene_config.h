@@ -24,6 +24,11 @@ struct PinSetConfig {
   std::string name;
   std::string frame;  ///< a body link name or one of SceneConfig::frames
   std::vector<int> vertices;
+  /// A target the rigid offset carries inside the body (a waistband on the pelvis as the
+  /// abdomen flexes into it) is lifted out along the nearest body face's normal to
+  /// physics.collision_eps outside it, where the free cloth rests against the body: cloth held
+  /// against skin rides on it. false keeps the rigid offset. Scene key `outside_body`.
+  bool outside_body = true;
 };
 
 struct GarmentConfig {
@@ -86,6 +91,21 @@ struct NetworkSolverConfig {
   int refine_contact_rounds = 0;
 };
 
+/// Adaptive substeps of the Newton reference (scene keys `solver: {max_substeps, substep_strain}`).
+/// A body part that sweeps through the cloth within one step (a hand flinging it at 3 m/s, a
+/// leg whipping up into a hem) stretches it in that one implicit step far more than the same
+/// motion resolved finely does: the tube top on the CMU walk 131_01, 35% at dt 1/30, 21% at
+/// 1/60, 8% at 1/120. A step in which some mesh edge's stretch (l / l_rest - 1, counted from 0
+/// for a compressed edge) grows by more than `strain` is solved again from the same state as n
+/// equal substeps, n = 2 and doubled until no substep's growth exceeds `strain` or n reaches
+/// `max`; the body and the pin frames are interpolated between t and t+1 (link poses slerped,
+/// body vertices carried rigidly by their link; a body given as meshes linearly per vertex).
+/// Steps below the bound are unchanged.
+struct SubstepConfig {
+  int max = 8;          ///< most substeps per step; 1 turns substepping off (1 - 64)
+  double strain = 0.1;  ///< largest growth of an edge's stretch in one solve (> 0)
+};
+
 /// The rest switch (scene key `rest`): a garment whose inputs have been still for a while and
 /// that barely moves is held where it is, skipping its solver (network or Newton) and contact
 /// queries, until its body neighbourhood or a pin frame moves again.
@@ -131,6 +151,7 @@ struct SceneConfig {
     o.contact_rounds = 6;
     return o;
   }();
+  SubstepConfig substeps;       ///< solver.max_substeps, solver.substep_strain (Newton solver)
   NetworkSolverConfig network;  ///< solver.weights, solver.threads of the network solver
   RestConfig rest;              ///< rest.* (both solvers)
   FallbackConfig fallback;      ///< fallback.* (network solver)

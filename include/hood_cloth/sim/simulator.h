@@ -28,7 +28,8 @@ struct PinSet {
   std::string name;
   int frame = -1;  ///< index into SceneModel::frame_names
   std::vector<int> vertices;
-  Points local;  ///< vertices.size() x 3, positions in the frame at rest (m)
+  Points local;              ///< vertices.size() x 3, positions in the frame at rest (m)
+  bool outside_body = true;  ///< PinSetConfig::outside_body
 };
 
 struct GarmentModel {
@@ -80,6 +81,14 @@ struct BodyFrame {
 /// an index out of range.
 void build_garment_graph(SceneModel& model, int garment);
 
+/// The body and frames at fraction `s` (in [0, 1]) of the way from `a` to `b` (two frames of
+/// `model`'s scene), into `out`: time linear; frame poses slerped (rotation) and linear
+/// (translation); a URDF body's vertices carried rigidly by their link's interpolated pose (the
+/// first num_body_links frames), a body given as meshes linear per vertex. No allocation once
+/// `out` has the sizes. Throws Error when `a` and `b` differ in their sizes.
+void interpolate_body_frame(const SceneModel& model, const BodyFrame& a, const BodyFrame& b,
+                            double s, BodyFrame& out);
+
 /// Builds the rest configuration's BodyFrame (body at rest, frames at their rest poses).
 BodyFrame rest_frame(const SceneModel& model);
 /// Poses a URDF body with joint positions `q` (in the body's joint order) and root pose; the
@@ -103,7 +112,15 @@ struct GarmentStepReport {
   /// m, the same over the free vertices: what a solver can change (the fallback guard's bound
   /// is on it); above max_penetration's only where a pin's target is inside the body.
   double max_free_penetration = 0;
-  int inside_vertices = 0;     ///< garment vertices inside the body (count_inside())
+  int inside_vertices = 0;  ///< garment vertices inside the body (count_inside())
+  /// Pinned vertices whose rigid target was inside the body this step and was lifted out of it
+  /// (PinSetConfig::outside_body), and the longest such lift (m).
+  int pins_lifted = 0;
+  double max_pin_lift = 0;
+  /// Newton solver: the substeps the step was solved in (SubstepConfig; 1: one implicit step).
+  /// newton then holds the last substep's residuals and energy (at its dt / substeps) and the
+  /// counts and time of every solve the step took, the first whole step's included.
+  int substeps = 1;
   double max_edge_strain = 0;  ///< max |l/l_rest - 1| over mesh edges
   /// The two sides of it: max (l/l_rest - 1) and max (1 - l/l_rest), both >= 0. Stretch is what a
   /// cloth resists; compression is mostly buckling folds at the scale of the mesh.
@@ -179,6 +196,7 @@ class Simulator {
     NewtonSolver refine;  // network solver: config.network.refine_iterations from its step
     StepInputs inputs;    // of the current step (the potential points into them)
     Points x_next, pin_targets;
+    Points sub_prev, sub_curr, sub_pins;  // substeps (SubstepConfig)
   };
   std::vector<GarmentWork> work_;
   TriangleBVH bvh_curr_, bvh_next_;  // body at t and at t+1; swapped after each step
@@ -193,7 +211,22 @@ class Simulator {
   Eigen::VectorXd gradient_;
   std::vector<char> awake_;     // per garment, this step
   std::vector<char> prepared_;  // per garment: its potential is prepared for this step
+  // Substeps: the body between t and t+1 and its surface at a substep's ends.
+  BodyFrame sub_from_, sub_to_;
+  TriangleBVH sub_bvh_from_, sub_bvh_to_;
+  bool sub_bvh_built_ = false;
   void predict_network(SceneState& state, const BodyFrame& next, bool has_body);
+  // Targets (N x 3, m; x_curr's rows where unpinned) of garment `garment`'s pins at the frame
+  // poses `frames`, lifted out of `body_bvh` where their pin set says so (null: no body);
+  // counts the lifts in *report when given.
+  void set_pin_targets(size_t garment, const Points& x_curr, const std::vector<Isometry>& frames,
+                       const TriangleBVH* body_bvh, Points& targets,
+                       GarmentStepReport* report) const;
+  // Newton's step of garment g from `state` to `next` as n substeps of dt / n (SubstepConfig),
+  // into work_[g].x_next, with work_[g].sub_prev at the start of the last substep; *report as
+  // GarmentStepReport::substeps says. Returns the largest max_stretch_growth() of one substep.
+  double solve_in_substeps(const SceneState& state, const BodyFrame& next, size_t g, int n,
+                           NewtonReport* report);
   // Pins within rest.body_speed of the held state and the body near the garment moving less
   // than that from t to t+1 (its largest displacement there, m, in *body_move).
   bool inputs_still(const SceneState& state, const BodyFrame& next, int garment,
@@ -214,6 +247,10 @@ struct EdgeStrain {
 EdgeStrain edge_strain(const ClothModel& cloth, const Points& x);
 /// edge_strain(cloth, x).max(): max |l/l_rest - 1| over mesh edges.
 double max_edge_strain(const ClothModel& cloth, const Points& x);
+/// Largest growth of an edge's stretch from `from` to `to` (V x 3, m): max over mesh edges of
+/// max(l_to / l_rest - 1, 0) - max(l_from / l_rest - 1, 0), 0 when no edge stretches more; an
+/// edge unfolding from compression to its rest length does not count. What SubstepConfig bounds.
+double max_stretch_growth(const ClothModel& cloth, const Points& from, const Points& to);
 /// Sum over the cloth's free (unpinned) vertices of |a_v - b_v|^2 (m^2; a, b: V x 3), and how
 /// many vertices that is: the parts of an RMS distance that can be pooled over frames.
 std::pair<double, int> free_squared_distance(const ClothModel& cloth, const Points& a,
@@ -249,5 +286,11 @@ NearestLink nearest_body_link(const Vec3& point, const TriangleBVH& body_bvh,
 /// Garment vertices inside the body: negative signed distance to the nearest body face within
 /// `search_radius` (m), by that face's normal (as max_penetration()).
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius);
+/// Moves a point (world, m) that is inside the body (negative signed distance to the nearest
+/// body face within `search_radius`, as max_penetration()) onto that face's plane, `clearance`
+/// (m, >= 0) out along its normal; repeated (up to 4 times) where the point lands inside another
+/// face, as in a crease between two links. Returns how far it moved (m; 0: it was outside).
+double lift_out_of_body(Vec3& point, const TriangleBVH& body_bvh, double search_radius,
+                        double clearance);
 
 }  // namespace hood_cloth
