@@ -235,6 +235,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     r.speed = condition.speed;
     r.motion_frames = motion_frames;
     r.steps = total;
+    r.substep_steps = r.pin_lift_steps = 0;
     r.energy_start = r.energy_end = kNaN;
     tally[g].energy =
         std::make_unique<IncrementalPotential>(model.garments[g].cloth, model.config.physics);
@@ -326,6 +327,8 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
       r.max_edge_strain = std::max(r.max_edge_strain, rep.max_edge_strain);
       r.max_edge_stretch = std::max(r.max_edge_stretch, rep.max_edge_stretch);
       r.max_penetration = std::max(r.max_penetration, rep.max_penetration);
+      r.substep_steps += rep.substeps > 1 ? 1 : 0;
+      r.pin_lift_steps += rep.pins_lifted > 0 ? 1 : 0;
       if (event) {
         if (t.pending) ++r.unrecovered_events;
         t.pending = true;
@@ -410,6 +413,8 @@ std::string result_line(const StressResult& r) {
   j["median_ms"] = number(r.median_ms);
   j["seconds"] = number(r.seconds);
   j["blas_threads"] = count_or_null(r.blas_threads);
+  j["substep_steps"] = count_or_null(r.substep_steps);
+  j["pin_lift_steps"] = count_or_null(r.pin_lift_steps);
   return j.dump();
 }
 
@@ -446,6 +451,8 @@ StressResult parse_result_line(const std::string& line) {
     r.median_ms = number_of(j, "median_ms");
     r.seconds = number_of(j, "seconds");
     r.blas_threads = count_of(j, "blas_threads");
+    r.substep_steps = count_of(j, "substep_steps");
+    r.pin_lift_steps = count_of(j, "pin_lift_steps");
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("stress result line: {}", e.what()));
   }

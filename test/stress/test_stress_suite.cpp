@@ -175,6 +175,8 @@ TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
       EXPECT_LE(r.max_recover_frames, 5) << c.name;
       EXPECT_LE(r.guard_frames, r.events) << c.name;
       EXPECT_LT(r.max_edge_strain, 1.0) << c.name;
+      // Too fast for one implicit step: Newton solves the yanks in substeps.
+      EXPECT_GT(r.substep_steps, 0) << c.name;
     } else {
       // Settled again, the cloth holds at most the energy of 1 mm of its weight's rise more than
       // before (implicit Euler loses energy; the pins' work on it must have been dissipated).
@@ -187,10 +189,16 @@ TEST(StressSuite, NewtonPassesEveryConditionOfTheSuite) {
     }
     EXPECT_GE(r.max_strain_step, 1) << c.name;
     EXPECT_LE(r.max_strain_step, r.steps) << c.name;
+    // Newton's adaptive substeps and pin lifts are counted (the hand holds the pins outside the
+    // box, so none is lifted).
+    EXPECT_GE(r.substep_steps, 0) << c.name;
+    EXPECT_LE(r.substep_steps, r.steps) << c.name;
+    EXPECT_EQ(r.pin_lift_steps, 0) << c.name;
     std::printf(
-        "%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  end %.4f m/s  recover %d\n",
+        "%-15s %3d frames  strain %5.1f%%  pen %.2f mm  drift %+.3f mm  end %.4f m/s  recover %d"
+        "  substeps %d\n",
         c.name.c_str(), r.motion_frames, 100 * r.max_edge_strain, 1e3 * r.max_penetration,
-        r.drift_mm, r.end_speed, r.max_recover_frames);
+        r.drift_mm, r.end_speed, r.max_recover_frames, r.substep_steps);
   }
   EXPECT_EQ(ran, 11);
 }
@@ -270,21 +278,27 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.median_ms = 12.5;
   r.blas_threads = 1;
   r.max_strain_step = 77;
+  r.substep_steps = 5;
+  r.pin_lift_steps = 0;
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
   EXPECT_TRUE(std::isnan(back.energy_drift));
   EXPECT_DOUBLE_EQ(back.end_speed, 0.004);
   EXPECT_EQ(back.blas_threads, 1);
   EXPECT_EQ(back.max_strain_step, 77);
+  EXPECT_EQ(back.substep_steps, 5);
+  EXPECT_EQ(back.pin_lift_steps, 0);
   // A results file written before end_speed and the BLAS threads were recorded still resumes,
   // with NaN and -1 (unknown) there.
   nlohmann::json old_line = nlohmann::json::parse(result_line(r));
   old_line.erase("end_speed_m_s");
   old_line.erase("blas_threads");
   old_line.erase("max_strain_step");
+  old_line.erase("substep_steps");
   EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
   EXPECT_EQ(parse_result_line(old_line.dump()).blas_threads, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).max_strain_step, -1);
+  EXPECT_EQ(parse_result_line(old_line.dump()).substep_steps, -1);
   EXPECT_EQ(back.first_nan_frame, 10184);
   EXPECT_THROW(parse_result_line("{\"scene\": 1}"), Error);
   EXPECT_THROW(parse_result_line("not json"), Error);

@@ -113,6 +113,10 @@ struct StressResult {
   /// depend on it, see blas_runtime.h); -1 when unknown (not OpenBLAS, or read from a results
   /// line written before it was recorded).
   int blas_threads = -1;
+  /// Newton: steps solved in substeps (SubstepConfig) and steps with a pin target lifted out of
+  /// the body (PinSetConfig::outside_body); -1 when unknown (a results line written before they
+  /// were recorded).
+  int substep_steps = -1, pin_lift_steps = -1;
 };
 
 /// Runs every garment of `base` (the scene with its solver: "newton" or "network"; the rest
