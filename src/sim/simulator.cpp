@@ -179,15 +179,21 @@ void interpolate_body_frame(const SceneModel& model, const BodyFrame& a, const B
   out.body.resize(b.body.rows(), 3);
   const std::vector<int>* vertex_link = model.body ? &model.body->vertex_link() : nullptr;
   const auto links = static_cast<size_t>(model.num_body_links);
+  // A link's vertices are consecutive: its motion from b to s is computed once per run of them.
+  int moved_link = -1;
+  Isometry b_to_s = Isometry::Identity();
   for (Eigen::Index v = 0; v < b.body.rows(); ++v) {
     const int link = vertex_link != nullptr && static_cast<size_t>(v) < vertex_link->size()
                          ? (*vertex_link)[static_cast<size_t>(v)]
                          : -1;
     if (link >= 0 && static_cast<size_t>(link) < links) {
-      // Rigid in its link: the vertex at b in the link's frame, posed at s.
-      const auto l = static_cast<size_t>(link);
-      const Vec3 local = b.frames[l].inverse() * Vec3(b.body.row(v).transpose());
-      out.body.row(v) = (out.frames[l] * local).transpose();
+      // Rigid in its link: the vertex at b carried by the link's motion from b to s.
+      if (link != moved_link) {
+        const auto l = static_cast<size_t>(link);
+        b_to_s = out.frames[l] * b.frames[l].inverse();
+        moved_link = link;
+      }
+      out.body.row(v) = (b_to_s * Vec3(b.body.row(v).transpose())).transpose();
     } else {
       out.body.row(v) = (1 - s) * a.body.row(v) + s * b.body.row(v);
     }
