@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "hood_cloth/physics/blas_runtime.h"
+
 namespace hood_cloth {
 
 void NewtonOptions::validate(const std::string& where) const {
@@ -179,6 +181,8 @@ NewtonReport NewtonSolver::solve(const IncrementalPotential& potential, const St
     throw PhysicsError(fmt::format("{}: the initial guess x is not finite", kWhere));
   }
 
+  // CHOLMOD's OpenMP regions are pure overhead at a garment's size (blas_runtime.h).
+  const SerialOpenMPScope serial_openmp;
   if (!work_) work_ = std::make_unique<Workspace>();  // a moved-from solver
   Workspace& w = *work_;
   if (!w.matches(cloth, options_.linear_solver)) w.bind(cloth, options_.linear_solver);

@@ -4,10 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <iterator>
 #include <memory>
 #include <random>
+#include <thread>
 
 #include "hood_cloth/body/body_model.h"
+#include "hood_cloth/physics/blas_runtime.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/spatial/triangle_bvh.h"
 #include "physics_test_util.h"
@@ -397,6 +401,31 @@ TEST(Newton, OneSolverServesGarmentsInTurn) {
       EXPECT_TRUE(solver.solve(*s->potential, in, x).converged);
     }
   }
+}
+
+// CHOLMOD's OpenMP team would start threads beside the solver's (blas_runtime.h,
+// SerialOpenMPScope.CholmodFactorizesInsideItOnTheCallingThreadAlone shows it does without the
+// scope); the solver factorizes on its own thread. Counted on a fresh thread, before it ends.
+TEST(Newton, FactorizesWithoutStartingThreads) {
+  set_blas_threads(1);
+  const TriMesh rest = grid_mesh(20, 20, 0.4, 0.4);
+  auto s = make_sim(rest, {380, 399}, 1.0 / 30.0);
+  int started = -1, levels_before = -2, levels_after = -3;
+  NewtonReport report;
+  std::thread([&] {
+    levels_before = openmp_max_active_levels();
+    const auto threads = [] {
+      return std::distance(std::filesystem::directory_iterator("/proc/self/task"),
+                           std::filesystem::directory_iterator{});
+    };
+    const auto before = threads();
+    report = s->step();
+    started = static_cast<int>(threads() - before);
+    levels_after = openmp_max_active_levels();
+  }).join();
+  EXPECT_GT(report.factorizations, 0);
+  EXPECT_EQ(started, 0);
+  EXPECT_EQ(levels_after, levels_before);  // the thread's OpenMP setting is restored
 }
 
 }  // namespace

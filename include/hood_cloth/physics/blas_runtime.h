@@ -1,8 +1,9 @@
 // The BLAS that CHOLMOD's supernodal kernels (and libtorch's matrix products) run on in this
-// process. A converged Newton rollout depends on it: OpenBLAS on 2 threads sums in another order
-// than on 1, and over 90 contact-rich frames the skirt's converged rollout ends at 15.4% largest
-// strain against 10.0% (issue 7). The measuring tools therefore set its pool themselves and
-// record what ran, rather than inherit OPENBLAS_NUM_THREADS from the caller's shell.
+// process, and CHOLMOD's OpenMP threads (SerialOpenMPScope, below). A converged Newton rollout
+// depends on it: OpenBLAS on 2 threads sums in another order than on 1, and over 90 contact-rich
+// frames the skirt's converged rollout ends at 15.4% largest strain against 10.0% (issue 7). The
+// measuring tools therefore set its pool themselves and record what ran, rather than inherit
+// OPENBLAS_NUM_THREADS from the caller's shell.
 #pragma once
 
 #include <iosfwd>
@@ -39,5 +40,33 @@ std::string describe(const BlasRuntime& blas);
 
 /// {"library", "threads", "kernels", "config"} (threads null when unknown).
 nlohmann::json to_json(const BlasRuntime& blas);
+
+/// While it lives, the OpenMP parallel regions that the constructing thread opens run on that
+/// thread alone (its max-active-levels ICV is 0; other threads keep theirs); the destructor
+/// restores the previous value. Why: Debian's CHOLMOD (SuiteSparse 5.12, built with OpenMP) opens
+/// a region of a fixed 4 threads (`num_threads(CHOLMOD_OMP_NUM_THREADS)`, which
+/// OMP_NUM_THREADS does not bound) for each supernode's few hundred entries to clear or scatter,
+/// so on 2 cores its factorization spent more time handing work between threads than computing:
+/// 40 steps of the cape took 8.3 s of CPU (3.0 s of it in the kernel, 0.6 M context switches)
+/// and 4.0 s on one thread, with the same results to the bit. The BLAS calls inside keep
+/// OpenBLAS's own pool (set_blas_threads). The runtime's entry points are looked up in the loaded
+/// libraries; without an OpenMP runtime the scope does nothing. Never throws; not copyable.
+class SerialOpenMPScope {
+ public:
+  SerialOpenMPScope();
+  ~SerialOpenMPScope();
+  SerialOpenMPScope(const SerialOpenMPScope&) = delete;
+  SerialOpenMPScope& operator=(const SerialOpenMPScope&) = delete;
+
+  /// Whether an OpenMP runtime is loaded, so that the scope took effect.
+  bool active() const { return saved_levels_ >= 0; }
+
+ private:
+  int saved_levels_ = -1;
+};
+
+/// The calling thread's OpenMP max-active-levels (0 inside a SerialOpenMPScope); -1 when no
+/// OpenMP runtime is loaded. Never throws.
+int openmp_max_active_levels();
 
 }  // namespace hood_cloth
