@@ -109,6 +109,17 @@ int newton_cap(const std::string& method) {
 
 }  // namespace
 
+SceneModel truncated_newton_model(const SceneModel& model, int iterations) {
+  if (iterations < 1) {
+    throw Error(fmt::format("truncated_newton_model: iterations must be >= 1, got {}", iterations));
+  }
+  SceneModel capped = model;
+  capped.config.newton.max_iterations = iterations;
+  capped.config.newton.contact_rounds = 0;
+  capped.config.substeps.max = 1;
+  return capped;
+}
+
 CaseResult compare_case(const SceneModel& model, int garment, const std::vector<BodyFrame>& frames,
                         const CompareOptions& options) {
   if (garment < 0 || garment >= static_cast<int>(model.garments.size())) {
@@ -194,9 +205,7 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
     MethodResult r = fresh(method);
     if (const int cap = newton_cap(method); cap > 0) {
       // The same Simulator, each step stopped after `cap` Newton iterations (or at convergence).
-      SceneModel capped = model;
-      capped.config.newton.max_iterations = cap;
-      capped.config.newton.contact_rounds = 0;  // a refresh's re-solve would add iterations
+      const SceneModel capped = truncated_newton_model(model, cap);
       SceneState state;
       const int converged = roll_out(capped, r, nullptr, state);
       r.note = fmt::format(

@@ -290,6 +290,20 @@ TEST(Peers, CompareAgainstNewtonOnAFewFrames) {
   EXPECT_THROW(compare_case(model, 0, frames, o), Error);
 }
 
+TEST(Peers, TruncatedNewtonIsOneSolveOfKIterationsPerStep) {
+  // The scene's refresh and substeps would each add solves to a step: newtonK turns both off.
+  const SceneModel model =
+      SceneModel::build(SceneConfig::load(HOOD_SOURCE_DIR "/config/scenes/cape.yaml"));
+  ASSERT_GT(model.config.newton.contact_rounds, 0);
+  ASSERT_GT(model.config.substeps.max, 1);
+  const SceneModel capped = truncated_newton_model(model, 3);
+  EXPECT_EQ(capped.config.newton.max_iterations, 3);
+  EXPECT_EQ(capped.config.newton.contact_rounds, 0);
+  EXPECT_EQ(capped.config.substeps.max, 1);
+  EXPECT_EQ(capped.config.newton.relative_tolerance, model.config.newton.relative_tolerance);
+  EXPECT_THROW(truncated_newton_model(model, 0), Error);
+}
+
 TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
   // Two of the committed models on the towel for 2 frames: one method each, labelled.
   const std::vector<NetworkWeights> w =

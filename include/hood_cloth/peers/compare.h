@@ -64,6 +64,11 @@ struct CaseResult {
   std::vector<MethodResult> methods;
 };
 
+/// The scene of method "newtonK": `model` with Newton stopped after `iterations` per step, one
+/// solve per step. The contact refresh and the adaptive substeps are off, since each would add
+/// solves, so that K is the whole budget of a step. Throws Error when iterations < 1.
+SceneModel truncated_newton_model(const SceneModel& model, int iterations);
+
 /// Runs every method of options.methods on garment `garment` of `model` (built with the Newton
 /// solver; "newtonK" is the same Newton stopped after K iterations per step; "network" runs
 /// each of options.networks, the same scene with the network solver, as its own method) over
