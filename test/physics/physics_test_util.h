@@ -4,6 +4,8 @@
 #include <Eigen/Sparse>
 
 #include <algorithm>
+#include <filesystem>
+#include <iterator>
 #include <limits>
 #include <vector>
 
@@ -97,6 +99,12 @@ inline double convex_signed_distance(const TriMesh& body, const Vec3& p) {
     best = std::max(best, n.dot(p - a));
   }
   return best;
+}
+
+// Threads of this process now (/proc/self/task).
+inline int process_threads() {
+  return static_cast<int>(std::distance(std::filesystem::directory_iterator("/proc/self/task"),
+                                        std::filesystem::directory_iterator{}));
 }
 
 }  // namespace test

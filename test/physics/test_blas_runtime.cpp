@@ -5,7 +5,6 @@
 
 #include <Eigen/CholmodSupport>
 #include <algorithm>
-#include <filesystem>
 #include <optional>
 #include <thread>
 
@@ -53,16 +52,6 @@ TEST(BlasRuntime, RefusesFewerThanOneThread) {
   EXPECT_THROW(set_blas_threads(-3), Error);
 }
 
-// Threads of this process now (/proc/self/task).
-int process_threads() {
-  int n = 0;
-  for ([[maybe_unused]] const auto& entry :
-       std::filesystem::directory_iterator("/proc/self/task")) {
-    ++n;
-  }
-  return n;
-}
-
 TEST(SerialOpenMPScope, ZeroesThisThreadsLevelsOnlyAndRestoresThem) {
   const int before = openmp_max_active_levels();
   if (before < 0) GTEST_SKIP() << "no OpenMP runtime is loaded (CHOLMOD built without OpenMP)";
@@ -102,13 +91,13 @@ int threads_started_by_a_factorization(bool serial) {
   lower.setFromTriplets(entries.begin(), entries.end());
   int started = -1;
   std::thread([&] {
-    const int before = process_threads();
+    const int before = test::process_threads();
     Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
     std::optional<SerialOpenMPScope> scope;
     if (serial) scope.emplace();
     llt.compute(lower);
     EXPECT_EQ(llt.info(), Eigen::Success);
-    started = process_threads() - before;
+    started = test::process_threads() - before;
   }).join();
   return started;
 }

@@ -4,8 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <iterator>
 #include <memory>
 #include <random>
 #include <thread>
@@ -414,13 +412,9 @@ TEST(Newton, FactorizesWithoutStartingThreads) {
   NewtonReport report;
   std::thread([&] {
     levels_before = openmp_max_active_levels();
-    const auto threads = [] {
-      return std::distance(std::filesystem::directory_iterator("/proc/self/task"),
-                           std::filesystem::directory_iterator{});
-    };
-    const auto before = threads();
+    const int before = test::process_threads();
     report = s->step();
-    started = static_cast<int>(threads() - before);
+    started = test::process_threads() - before;
     levels_after = openmp_max_active_levels();
   }).join();
   EXPECT_GT(report.factorizations, 0);
