@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "../test/common/grid_mesh.h"
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/mesh/topology.h"
 #include "hood_cloth/model/engine.h"
@@ -45,7 +46,7 @@ struct GridCase {
   GarmentGraph graph;
   Points x_prev, x_curr;
   GridCase(int side, int coarse_levels) {
-    rest = square_grid(side);
+    rest = testing::grid_mesh(side, side, 0.01);
     const int n = side * side;
     cloth = std::make_unique<ClothModel>(
         ClothModel::build(rest, Material{}, {n - side, n - 1}, fmt::format("grid{}", side)));
@@ -53,23 +54,6 @@ struct GridCase {
     x_curr = rest.vertices;
     x_prev = x_curr;
     x_prev.col(2).array() += 0.002;  // falling at 2 mm per frame
-  }
-  static TriMesh square_grid(int side) {
-    TriMesh m;
-    m.vertices.resize(side * side, 3);
-    for (int j = 0; j < side; ++j) {
-      for (int i = 0; i < side; ++i) m.vertices.row(j * side + i) << 0.01 * i, 0.01 * j, 0.0;
-    }
-    m.faces.resize(2 * (side - 1) * (side - 1), 3);
-    int f = 0;
-    for (int j = 0; j + 1 < side; ++j) {
-      for (int i = 0; i + 1 < side; ++i) {
-        const int a = j * side + i, b = a + 1, c = a + side, d = c + 1;
-        m.faces.row(f++) << a, b, d;
-        m.faces.row(f++) << a, d, c;
-      }
-    }
-    return m;
   }
   GarmentStepInput input() const {
     GarmentStepInput in;

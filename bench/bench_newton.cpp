@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "../test/common/grid_mesh.h"
 #include "hood_cloth/assets/default_scene.h"
 #include "hood_cloth/physics/cloth.h"
 #include "hood_cloth/physics/newton.h"
@@ -195,20 +196,7 @@ TriMesh square_grid(int side, double spacing) {
   for (int j = 0; j < side; ++j) {
     for (int i = 0; i < side; ++i) m.vertices.row(j * side + i) << spacing * i, spacing * j, 0.0;
   }
-  m.faces.resize(2 * (side - 1) * (side - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < side; ++j) {
-    for (int i = 0; i + 1 < side; ++i) {
-      const int a = j * side + i, b = a + 1, c = a + side, d = c + 1;
-      if ((i + j) % 2 == 0) {
-        m.faces.row(f++) << a, b, d;
-        m.faces.row(f++) << a, d, c;
-      } else {
-        m.faces.row(f++) << a, b, c;
-        m.faces.row(f++) << b, d, c;
-      }
-    }
-  }
+  m.faces = testing::alternating_grid_faces(side, side);
   return m;
 }
 

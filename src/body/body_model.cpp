@@ -9,7 +9,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -18,6 +17,7 @@
 #include <utility>
 
 #include "hood_cloth/body/resource.h"
+#include "hood_cloth/body/urdf_joint.h"
 
 namespace hood_cloth {
 namespace {
@@ -76,35 +76,6 @@ class UrdfdomErrorCapture : public console_bridge::OutputHandler {
 std::mutex& urdf_parse_mutex() {
   static std::mutex m;
   return m;
-}
-
-Isometry to_isometry(const urdf::Pose& p) {
-  Isometry t = Isometry::Identity();
-  t.translation() = Vec3(p.position.x, p.position.y, p.position.z);
-  // urdfdom builds the quaternion from rpy (fixed axes x, y, z); normalise against round-off.
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return t;
-}
-
-const char* joint_type_name(int type) {
-  switch (type) {
-    case urdf::Joint::REVOLUTE:
-      return "revolute";
-    case urdf::Joint::CONTINUOUS:
-      return "continuous";
-    case urdf::Joint::PRISMATIC:
-      return "prismatic";
-    case urdf::Joint::FIXED:
-      return "fixed";
-    case urdf::Joint::FLOATING:
-      return "floating";
-    case urdf::Joint::PLANAR:
-      return "planar";
-    default:
-      return "unknown";
-  }
 }
 
 // Appends `part` to `acc`, re-indexing its faces.
@@ -206,36 +177,13 @@ class BodyModelBuilder {
   }
 
   void set_joint(const urdf::Joint& joint, BodyModel::Link& entry) {
-    entry.origin = to_isometry(joint.parent_to_joint_origin_transform);
-    const std::string type = joint_type_name(joint.type);
-    if (joint.type == urdf::Joint::FIXED) return;
-    if (joint.type != urdf::Joint::REVOLUTE && joint.type != urdf::Joint::CONTINUOUS &&
-        joint.type != urdf::Joint::PRISMATIC) {
-      throw UrdfError(fmt::format(
-          "{}: joint '{}' (parent '{}', child '{}') is {}: only fixed, revolute, continuous and "
-          "prismatic joints are supported",
-          urdf_, joint.name, joint.parent_link_name, joint.child_link_name, type));
-    }
-    const Vec3 axis(joint.axis.x, joint.axis.y, joint.axis.z);
-    if (!axis.allFinite() || axis.norm() < 1e-12) {
-      throw UrdfError(fmt::format("{}: joint '{}' has a zero or invalid axis ({} {} {})", urdf_,
-                                  joint.name, axis.x(), axis.y(), axis.z()));
-    }
-    entry.axis = axis.normalized();
-    entry.prismatic = joint.type == urdf::Joint::PRISMATIC;
+    const UrdfJoint read = read_urdf_joint(joint, urdf_);
+    entry.origin = read.origin;
+    if (!read.movable) return;
+    entry.axis = read.axis;
+    entry.prismatic = read.prismatic;
     entry.joint = static_cast<int>(body_.joints_.size());
-    BodyJoint j;
-    j.name = joint.name;
-    j.type = type;
-    if (joint.type == urdf::Joint::CONTINUOUS) {
-      j.lower = -std::numeric_limits<double>::infinity();
-      j.upper = std::numeric_limits<double>::infinity();
-    } else if (joint.limits) {
-      j.lower = joint.limits->lower;
-      j.upper = joint.limits->upper;
-    }
-    if (joint.limits) j.velocity_limit = joint.limits->velocity;
-    body_.joints_.push_back(j);
+    body_.joints_.push_back(read.joint);
   }
 
   // All elements of the preferred kind (collision or visual), each placed by its origin.
@@ -247,7 +195,7 @@ class BodyModelBuilder {
     auto add = [&](const urdf::GeometrySharedPtr& geometry, const urdf::Pose& origin) {
       if (!geometry) return;
       TriMesh part = geometry_mesh(*geometry, link.name, kind);
-      const Isometry t = to_isometry(origin);
+      const Isometry t = urdf_pose_to_isometry(origin);
       for (Eigen::Index v = 0; v < part.vertices.rows(); ++v) {
         part.vertices.row(v) = (t * Vec3(part.vertices.row(v))).transpose();
       }

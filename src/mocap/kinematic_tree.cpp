@@ -4,22 +4,11 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <fstream>
-#include <limits>
 #include <sstream>
 
+#include "hood_cloth/body/urdf_joint.h"
+
 namespace hood_cloth {
-namespace {
-
-Isometry to_isometry(const urdf::Pose& p) {
-  Isometry t = Isometry::Identity();
-  t.translation() = Vec3(p.position.x, p.position.y, p.position.z);
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return t;
-}
-
-}  // namespace
 
 KinematicTree KinematicTree::from_urdf_string(const std::string& xml, const std::string& name) {
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
@@ -42,37 +31,14 @@ void KinematicTree::add_link(const urdf::Link& link, int parent, const std::stri
   entry.name = link.name;
   entry.parent = parent;
   if (parent >= 0) {
-    const urdf::Joint& j = *link.parent_joint;
-    entry.joint_name = j.name;
-    entry.origin = to_isometry(j.parent_to_joint_origin_transform);
-    if (j.type == urdf::Joint::FLOATING || j.type == urdf::Joint::PLANAR) {
-      throw UrdfError(
-          fmt::format("{}: joint '{}' is floating or planar: only fixed, revolute, "
-                      "continuous and prismatic joints are supported",
-                      name, j.name));
-    }
-    if (j.type != urdf::Joint::FIXED) {
-      const Vec3 axis(j.axis.x, j.axis.y, j.axis.z);
-      if (!axis.allFinite() || axis.norm() < 1e-12) {
-        throw UrdfError(fmt::format("{}: joint '{}' has a zero or invalid axis", name, j.name));
-      }
-      entry.axis = axis.normalized();
-      entry.prismatic = j.type == urdf::Joint::PRISMATIC;
+    const UrdfJoint read = read_urdf_joint(*link.parent_joint, name);
+    entry.joint_name = read.joint.name;
+    entry.origin = read.origin;
+    if (read.movable) {
+      entry.axis = read.axis;
+      entry.prismatic = read.prismatic;
       entry.joint = static_cast<int>(joints_.size());
-      BodyJoint bj;
-      bj.name = j.name;
-      bj.type = j.type == urdf::Joint::REVOLUTE     ? "revolute"
-                : j.type == urdf::Joint::CONTINUOUS ? "continuous"
-                                                    : "prismatic";
-      if (j.type == urdf::Joint::CONTINUOUS) {
-        bj.lower = -std::numeric_limits<double>::infinity();
-        bj.upper = std::numeric_limits<double>::infinity();
-      } else if (j.limits) {
-        bj.lower = j.limits->lower;
-        bj.upper = j.limits->upper;
-      }
-      if (j.limits) bj.velocity_limit = j.limits->velocity;
-      joints_.push_back(bj);
+      joints_.push_back(read.joint);
       joint_links_.push_back(static_cast<int>(links_.size()));
     }
   }

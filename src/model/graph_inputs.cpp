@@ -72,13 +72,17 @@ GraphBuilder::GraphBuilder(const NetworkConfig& config) : config_(config) {
   used_levels_ = schedule_levels(config_.steps());
 }
 
-void GraphBuilder::begin(GraphBatch* batch) {
+void GraphBuilder::clear_batch_scratch() {
   body_features_.clear();
   body_vertex_.clear();
   body_count_.clear();
   pair_cloth_.clear();
   pair_body_.clear();
   pair_features_.clear();
+}
+
+void GraphBuilder::begin(GraphBatch* batch) {
+  clear_batch_scratch();
   GraphBatch& b = *batch;
   b.num_cloth = b.num_nodes = 0;
   b.cloth_offset.assign(1, 0);
@@ -251,12 +255,7 @@ void GraphBuilder::finish(GraphBatch* batch) {
       rev[k] = vector ? -f[k] : f[k];
     }
   }
-  body_features_.clear();
-  body_vertex_.clear();
-  body_count_.clear();
-  pair_cloth_.clear();
-  pair_body_.clear();
-  pair_features_.clear();
+  clear_batch_scratch();
 }
 
 void body_pairs_on_levels(const GraphBatch& batch, const std::vector<int>& levels,

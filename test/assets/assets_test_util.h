@@ -12,31 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "../common/temp_dir.h"
 #include "hood_cloth/assets/mannequin.h"
 #include "hood_cloth/body/body_model.h"
 #include "hood_cloth/spatial/triangle_bvh.h"
 
 namespace hood_cloth::assets::test {
 
-/// A fresh folder under the system temp dir, removed with its contents on destruction.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "hood_assets_XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+using hood_cloth::testing::TempDir;
 
 /// The default mannequin written as the package lays it out (<root>/data/mannequin) in a
 /// temporary folder and parsed by BodyModel, resolving package://hood_cloth to that root.

@@ -11,37 +11,12 @@
 #include <string>
 #include <utility>
 
+#include "../common/temp_dir.h"
 #include "hood_cloth/core/types.h"
 
 namespace hood_cloth::test {
 
-/// A fresh folder under the system temp dir, removed with its contents on destruction.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "hood_body_XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const std::filesystem::path& path() const { return path_; }
-  /// Writes `text` to `relative` (parent folders created) and returns the absolute path.
-  std::string write(const std::string& relative, const std::string& text) const {
-    const std::filesystem::path p = path_ / relative;
-    std::filesystem::create_directories(p.parent_path());
-    std::ofstream(p) << text;
-    return p.string();
-  }
-
- private:
-  std::filesystem::path path_;
-};
+using hood_cloth::testing::TempDir;
 
 /// Sets an environment variable for the lifetime of the object, then restores it.
 class ScopedEnv {

@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 
+#include "../common/grid_mesh.h"
 #include "hood_cloth/graph/hierarchy.h"
 #include "hood_cloth/mesh/topology.h"
 
@@ -45,20 +46,8 @@ TriMesh grid_mesh(int w, int h, std::mt19937* rng = nullptr) {
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) m.vertices.row(x + w * y) << 0.01 * x, 0.01 * y, 0;
   }
-  m.faces.resize(2 * (w - 1) * (h - 1), 3);
-  int f = 0;
-  for (int y = 0; y + 1 < h; ++y) {
-    for (int x = 0; x + 1 < w; ++x) {
-      const int a = x + w * y, b = a + 1, c = a + w, d = c + 1;
-      if (rng == nullptr || (*rng)() % 2 == 0) {
-        m.faces.row(f++) << a, b, d;
-        m.faces.row(f++) << a, d, c;
-      } else {
-        m.faces.row(f++) << a, b, c;
-        m.faces.row(f++) << b, d, c;
-      }
-    }
-  }
+  m.faces =
+      testing::grid_faces(w, h, [&](int, int) { return rng == nullptr || (*rng)() % 2 == 0; });
   return m;
 }
 

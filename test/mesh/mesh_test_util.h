@@ -12,40 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "../common/grid_mesh.h"
+#include "../common/temp_dir.h"
 #include "hood_cloth/core/types.h"
 #include "hood_cloth/mesh/mesh.h"
 
 namespace hood_cloth {
 namespace test {
 
-/// A fresh directory under the system temp dir, removed with its contents on destruction.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "hood_mesh_XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
-  /// Writes `contents` to `name` in this directory and returns its path.
-  std::string write(const std::string& name, const std::string& contents) const {
-    const std::string p = file(name);
-    std::ofstream out(p, std::ios::binary);
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    return p;
-  }
-
- private:
-  std::filesystem::path path_;
-};
+using hood_cloth::testing::TempDir;
 
 /// A regular grid of nx x ny unit quads in the plane z = 0, each split along its (i,j)-(i+1,j+1)
 /// diagonal, counter-clockwise seen from +z. Vertex (i, j) is j * (nx + 1) + i at (i, j, 0) * h.
@@ -55,15 +30,7 @@ inline TriMesh grid(int nx, int ny, double h = 1.0) {
   for (int j = 0; j <= ny; ++j) {
     for (int i = 0; i <= nx; ++i) m.vertices.row(j * (nx + 1) + i) << i * h, j * h, 0.0;
   }
-  m.faces.resize(2 * nx * ny, 3);
-  int f = 0;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
-      m.faces.row(f++) << a, b, c;
-      m.faces.row(f++) << a, c, d;
-    }
-  }
+  m.faces = testing::grid_faces(nx + 1, ny + 1);
   return m;
 }
 

@@ -340,6 +340,33 @@ TEST(KinematicTree, MatchesBodyModelOrderAndKinematics) {
   EXPECT_THROW(KinematicTree::from_urdf_file("/nonexistent.urdf"), UrdfError);
 }
 
+// KinematicTree and BodyModel read joints with the same read_urdf_joint(): they refuse the same
+// joints with the same message.
+TEST(KinematicTree, RefusesTheJointsBodyModelRefusesWithTheSameMessage) {
+  const std::string links = R"(<link name="a"/><link name="b"/>)";
+  const std::vector<std::string> joints = {
+      R"(<joint name="free" type="floating"><parent link="a"/><child link="b"/></joint>)",
+      R"(<joint name="flat" type="planar"><parent link="a"/><child link="b"/></joint>)",
+      R"(<joint name="spin" type="continuous"><parent link="a"/><child link="b"/>
+           <axis xyz="0 0 0"/></joint>)"};
+  for (const std::string& joint : joints) {
+    const std::string xml = "<robot name='r'>" + links + joint + "</robot>";
+    std::string tree_message, body_message;
+    try {
+      KinematicTree::from_urdf_string(xml, "joint.urdf");
+    } catch (const UrdfError& e) {
+      tree_message = e.what();
+    }
+    try {
+      BodyModel::from_urdf_string(xml, "", "joint.urdf");
+    } catch (const UrdfError& e) {
+      body_message = e.what();
+    }
+    EXPECT_NE(tree_message.find("joint.urdf: joint '"), std::string::npos) << tree_message;
+    EXPECT_EQ(tree_message, body_message);
+  }
+}
+
 // The real clips on the mannequin with the bundled map.
 struct ClipRun {
   JointMotion motion;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "../common/grid_mesh.h"
 #include "hood_cloth/core/types.h"
 #include "hood_cloth/physics/cloth.h"
 #include "hood_cloth/physics/potential.h"
@@ -27,20 +28,7 @@ inline TriMesh grid_mesh(int nx, int ny, double sx, double sy) {
           sy * (static_cast<double>(j) / (ny - 1) - 0.5), 0.0;
     }
   }
-  m.faces.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      if ((i + j) % 2 == 0) {
-        m.faces.row(f++) << a, b, d;
-        m.faces.row(f++) << a, d, c;
-      } else {
-        m.faces.row(f++) << a, b, c;
-        m.faces.row(f++) << b, d, c;
-      }
-    }
-  }
+  m.faces = testing::alternating_grid_faces(nx, ny);
   return m;
 }
 

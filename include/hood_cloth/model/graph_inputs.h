@@ -136,6 +136,9 @@ class GraphBuilder {
   // Body pairs of the batch in progress: cloth node, local body node, cloth -> body features.
   std::vector<std::int64_t> pair_cloth_, pair_body_;
   std::vector<float> pair_features_;
+
+  // Empties the batch in progress (keeps the capacity: no allocation in steady state).
+  void clear_batch_scratch();
 };
 
 /// Indices p in [0, P) of the body pairs whose cloth node lies on an edge of any of `levels`
