@@ -192,10 +192,7 @@ CaseResult run_garment(const std::string& repo, const std::string& garment, int 
 // alternating (no preferred shear direction).
 TriMesh square_grid(int side, double spacing) {
   TriMesh m;
-  m.vertices.resize(side * side, 3);
-  for (int j = 0; j < side; ++j) {
-    for (int i = 0; i < side; ++i) m.vertices.row(j * side + i) << spacing * i, spacing * j, 0.0;
-  }
+  m.vertices = testing::grid_vertices(side, side, spacing);
   m.faces = testing::alternating_grid_faces(side, side);
   return m;
 }

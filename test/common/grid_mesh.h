@@ -40,15 +40,22 @@ inline Triangles alternating_grid_faces(int nx, int ny) {
   return grid_faces(nx, ny, [](int i, int j) { return (i + j) % 2 == 0; });
 }
 
-/// nx x ny vertices of spacing h (m) in the plane z = z0, from (x0, y0) along +x and +y (vertex
-/// j * nx + i at (x0 + i h, y0 + j h)), cells split as grid_faces(nx, ny).
+/// nx x ny vertices of spacing h (m) in the plane z = z0, from (x0, y0) along +x and +y: vertex
+/// j * nx + i at (x0 + i h, y0 + j h), the numbering of grid_faces.
+inline Points grid_vertices(int nx, int ny, double h, double z0 = 0.0, double x0 = 0.0,
+                            double y0 = 0.0) {
+  Points v(nx * ny, 3);
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) v.row(j * nx + i) << x0 + i * h, y0 + j * h, z0;
+  }
+  return v;
+}
+
+/// grid_vertices(nx, ny, h, z0, x0, y0) with cells split as grid_faces(nx, ny).
 inline TriMesh grid_mesh(int nx, int ny, double h, double z0 = 0.0, double x0 = 0.0,
                          double y0 = 0.0) {
   TriMesh m;
-  m.vertices.resize(nx * ny, 3);
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) m.vertices.row(j * nx + i) << x0 + i * h, y0 + j * h, z0;
-  }
+  m.vertices = grid_vertices(nx, ny, h, z0, x0, y0);
   m.faces = grid_faces(nx, ny);
   return m;
 }

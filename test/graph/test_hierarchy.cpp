@@ -39,13 +39,10 @@ std::vector<Edge> grid_edges(int w, int h) {
 }
 
 // Triangulated w x h vertex grid with spacing 1 cm, diagonals chosen by `rng` (or all the same
-// way without one), vertices relabelled by `perm` when given.
+// way without one).
 TriMesh grid_mesh(int w, int h, std::mt19937* rng = nullptr) {
   TriMesh m;
-  m.vertices.resize(w * h, 3);
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) m.vertices.row(x + w * y) << 0.01 * x, 0.01 * y, 0;
-  }
+  m.vertices = testing::grid_vertices(w, h, 0.01);
   m.faces =
       testing::grid_faces(w, h, [&](int, int) { return rng == nullptr || (*rng)() % 2 == 0; });
   return m;

@@ -25,13 +25,7 @@ using hood_cloth::testing::TempDir;
 /// A regular grid of nx x ny unit quads in the plane z = 0, each split along its (i,j)-(i+1,j+1)
 /// diagonal, counter-clockwise seen from +z. Vertex (i, j) is j * (nx + 1) + i at (i, j, 0) * h.
 inline TriMesh grid(int nx, int ny, double h = 1.0) {
-  TriMesh m;
-  m.vertices.resize((nx + 1) * (ny + 1), 3);
-  for (int j = 0; j <= ny; ++j) {
-    for (int i = 0; i <= nx; ++i) m.vertices.row(j * (nx + 1) + i) << i * h, j * h, 0.0;
-  }
-  m.faces = testing::grid_faces(nx + 1, ny + 1);
-  return m;
+  return testing::grid_mesh(nx + 1, ny + 1, h);
 }
 
 /// The unit square with corners 0 (0,0), 1 (1,0), 2 (1,1), 3 (0,1) at z = 0, as the triangles
