@@ -86,7 +86,7 @@ hood_concern_library(mocap DEPS hood_cloth_body hood_cloth_assets)
 hood_concern_library(physics DEPS hood_cloth_mesh hood_cloth_spatial ${CHOLMOD_LIBRARY} ${CMAKE_DL_LIBS}
   SYSTEM_INCLUDES ${CHOLMOD_INCLUDE_DIR})
 hood_concern_library(graph DEPS hood_cloth_mesh hood_cloth_spatial)
-hood_concern_library(model DEPS hood_cloth_graph nlohmann_json::nlohmann_json)
+hood_concern_library(model DEPS hood_cloth_graph hood_cloth_physics nlohmann_json::nlohmann_json)
 hood_concern_library(viz DEPS PNG::PNG)
 hood_concern_library(sim DEPS hood_cloth_body hood_cloth_physics hood_cloth_graph hood_cloth_model
                               yaml-cpp nlohmann_json::nlohmann_json)

@@ -684,8 +684,9 @@ void check_parameters(const ModelData& model) {
         "InferenceEngine: the model's normalisers are not frozen (it was saved during the "
         "warm-up)");
   }
-  if (n.node.size() != kNodeNormalizedFeatures || n.body_edge.size() != kBodyEdgeFeatures ||
-      n.output.size() != 3 || static_cast<int>(n.edge.size()) != model.config.num_levels()) {
+  if (n.node.size() != model.config.node_normalized_features() ||
+      n.body_edge.size() != kBodyEdgeFeatures || n.output.size() != 3 ||
+      static_cast<int>(n.edge.size()) != model.config.num_levels()) {
     throw ModelError("InferenceEngine: the model's normalisers do not fit its config");
   }
   for (const FeatureNormalizer& e : n.edge) {
@@ -966,12 +967,15 @@ struct InferenceEngine::Impl {
     if (c < 0 || n < c) {
       throw ModelError(fmt::format("InferenceEngine: batch has {} nodes and {} cloth nodes", n, c));
     }
-    if (b.node_features.size() != static_cast<size_t>(n) * kNodeContinuousFeatures ||
+    const int width = model.config.node_continuous_features();
+    if (b.node_width != width ||
+        b.node_features.size() != static_cast<size_t>(n) * static_cast<size_t>(width) ||
         b.node_type.size() != static_cast<size_t>(n) ||
         b.node_level.size() != static_cast<size_t>(n)) {
       throw ModelError(fmt::format(
-          "InferenceEngine: node arrays ({} features, {} types, {} levels) do not fit {} nodes",
-          b.node_features.size(), b.node_type.size(), b.node_level.size(), n));
+          "InferenceEngine: node arrays ({} features {} wide, {} types, {} levels) do not fit {} "
+          "nodes of {} features",
+          b.node_features.size(), b.node_width, b.node_type.size(), b.node_level.size(), n, width));
     }
     for (int i = 0; i < n; ++i) {
       if (b.node_type[i] < 0 || b.node_type[i] >= kNumNodeTypes || b.node_level[i] < 0 ||
@@ -1254,14 +1258,14 @@ struct InferenceEngine::Impl {
     encode(model.node_encoder, n, node_latent.data(), [&](int r0, int m, float* in) {
       for (int i = 0; i < m; ++i) {
         const int node = r0 + i;
-        const float* f = b.node_features.data() + static_cast<size_t>(node) * 11;
+        const float* f = b.node_features.data() + static_cast<size_t>(node) * b.node_width;
         float* row = in + static_cast<size_t>(i) * node_in;
         std::copy(f, f + 3, row);
         const float* t = model.type_embedding.data() + b.node_type[node] * te;
         std::copy(t, t + te, row + 3);
         const float* lv = model.level_embedding.data() + b.node_level[node] * le;
         std::copy(lv, lv + le, row + 3 + te);
-        std::copy(f + 3, f + kNodeContinuousFeatures, row + 3 + te + le);
+        std::copy(f + 3, f + b.node_width, row + 3 + te + le);
       }
     });
 

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "hood_cloth/mesh/topology.h"
+#include "hood_cloth/physics/jacobi_step.h"
 
 namespace hood_cloth {
 namespace {
@@ -44,6 +45,9 @@ GarmentGraph GarmentGraph::build(const TriMesh& rest, std::vector<int> pinned,
   for (int v : g.pinned) g.node_type[v] = kNodePinned;
 
   const MeshTopology topology = build_topology(rest);
+  auto geometry = std::make_shared<ClothModel>(ClothModel::build(rest, Material{}, g.pinned, name));
+  g.jacobi_coefficients = jacobi_stiffness_coefficients(*geometry);
+  g.geometry = std::move(geometry);
   HierarchyOptions options;
   options.num_coarse_levels = num_coarse_levels;
   g.hierarchy = build_hierarchy(topology, options);
@@ -85,6 +89,7 @@ void GraphBuilder::begin(GraphBatch* batch) {
   clear_batch_scratch();
   GraphBatch& b = *batch;
   b.num_cloth = b.num_nodes = 0;
+  b.node_width = config_.node_continuous_features();
   b.cloth_offset.assign(1, 0);
   b.body_offset.clear();
   b.node_features.clear();
@@ -149,6 +154,14 @@ void GraphBuilder::add(const GarmentStepInput& in, GraphBatch* batch) {
   const Points& targets = in.pin_targets != nullptr ? *in.pin_targets : *in.x_curr;
   for (int v : g.pinned) x_feat_.row(v) = targets.row(v);
   vertex_normals(x_feat_, g.faces, normals_);
+  const bool jacobi = config_.jacobi_step_feature;
+  if (jacobi) {
+    x_inertial_ = 2.0 * *in.x_curr - *in.x_prev;
+    for (int v : g.pinned) x_inertial_.row(v) = targets.row(v);
+    jacobi_step(*g.geometry, g.jacobi_coefficients, in.material, *in.mass,
+                config_.feature_thickness, config_.feature_gravity, in.dt, x_inertial_,
+                &jacobi_step_);
+  }
 
   for (int v = 0; v < n; ++v) {
     const bool pin = g.node_type[v] == kNodePinned;
@@ -158,6 +171,7 @@ void GraphBuilder::add(const GarmentStepInput& in, GraphBatch* batch) {
     push3(b.node_features, normals_.row(v).transpose());
     b.node_features.push_back(dt);
     b.node_features.push_back(static_cast<float>(std::log((*in.mass)[v])));
+    if (jacobi) push3(b.node_features, pin ? Vec3::Zero() : Vec3(jacobi_step_.row(v).transpose()));
     b.node_features.insert(b.node_features.end(), mat.begin(), mat.end());
     b.node_type.push_back(g.node_type[v]);
     b.node_level.push_back(g.hierarchy.vertex_level[v]);
@@ -204,7 +218,9 @@ void GraphBuilder::add(const GarmentStepInput& in, GraphBatch* batch) {
         push3(body_features_, in.body_normals->row(bv).transpose());
         body_features_.push_back(dt);
         // HOOD gives body nodes -1 for log(mass) and the material values.
-        body_features_.insert(body_features_.end(), {-1.f, -1.f, -1.f, -1.f});
+        body_features_.push_back(-1.f);
+        if (config_.jacobi_step_feature) body_features_.insert(body_features_.end(), 3, 0.f);
+        body_features_.insert(body_features_.end(), {-1.f, -1.f, -1.f});
       }
       pair_cloth_.push_back(offset + v);
       pair_body_.push_back(body_node_[bv]);
@@ -270,9 +286,22 @@ void body_pairs_on_levels(const GraphBatch& batch, const std::vector<int>& level
   }
 }
 
+namespace {
+
+// The node normaliser covers every continuous column but the 3 material values.
+void check_node_width(const GraphBatch& batch, const FeatureNormalizer& node, const char* where) {
+  if (batch.node_width != node.size() + 3) {
+    throw ModelError(fmt::format(
+        "{}: the batch has {} node features, the node normaliser fits {} (+3 material values)",
+        where, batch.node_width, node.size()));
+  }
+}
+
+}  // namespace
+
 void accumulate_batch(const GraphBatch& batch, Normalizers* normalizers) {
-  normalizers->node.accumulate(batch.node_features.data(), batch.num_nodes,
-                               kNodeContinuousFeatures);
+  check_node_width(batch, normalizers->node, "accumulate_batch");
+  normalizers->node.accumulate(batch.node_features.data(), batch.num_nodes, batch.node_width);
   for (size_t l = 0; l < batch.levels.size() && l < normalizers->edge.size(); ++l) {
     const EdgeArrays& e = batch.levels[l];
     if (e.size() > 0) normalizers->edge[l].accumulate(e.features.data(), e.size(), kEdgeFeatures);
@@ -284,8 +313,8 @@ void accumulate_batch(const GraphBatch& batch, Normalizers* normalizers) {
 }
 
 void normalize_batch(const Normalizers& normalizers, GraphBatch* batch) {
-  normalizers.node.normalize(batch->node_features.data(), batch->num_nodes,
-                             kNodeContinuousFeatures);
+  check_node_width(*batch, normalizers.node, "normalize_batch");
+  normalizers.node.normalize(batch->node_features.data(), batch->num_nodes, batch->node_width);
   for (size_t l = 0; l < batch->levels.size() && l < normalizers.edge.size(); ++l) {
     EdgeArrays& e = batch->levels[l];
     if (e.size() > 0) normalizers.edge[l].normalize(e.features.data(), e.size(), kEdgeFeatures);

@@ -63,6 +63,12 @@ void NetworkConfig::validate(const std::string& where) const {
     throw ModelError(fmt::format("{}: body_edge_radius must be finite and > 0 m, got {}", where,
                                  body_edge_radius));
   }
+  if (!std::isfinite(feature_thickness) || feature_thickness <= 0.0 ||
+      !std::isfinite(feature_gravity)) {
+    throw ModelError(fmt::format(
+        "{}: feature_thickness must be finite and > 0 m and feature_gravity finite, got {} and {}",
+        where, feature_thickness, feature_gravity));
+  }
   const MaterialRange& r = material_range;
   require_range(where, "bending", r.bending_min, r.bending_max);
   require_range(where, "mu", r.mu_min, r.mu_max);
@@ -84,6 +90,9 @@ std::string NetworkConfig::to_json() const {
          {"node_type_embedding_size", node_type_embedding_size},
          {"level_embedding_size", level_embedding_size},
          {"body_edge_radius", body_edge_radius},
+         {"jacobi_step_feature", jacobi_step_feature},
+         {"feature_thickness", feature_thickness},
+         {"feature_gravity", feature_gravity},
          {"material_range",
           {{"area_density_min", r.area_density_min},
            {"area_density_max", r.area_density_max},
@@ -107,6 +116,11 @@ NetworkConfig NetworkConfig::from_json(const std::string& text, const std::strin
     c.node_type_embedding_size = read_int(j, "node_type_embedding_size");
     c.level_embedding_size = read_int(j, "level_embedding_size");
     c.body_edge_radius = j.at("body_edge_radius").get<double>();
+    if (j.contains("jacobi_step_feature")) {
+      c.jacobi_step_feature = j.at("jacobi_step_feature").get<bool>();
+      c.feature_thickness = j.at("feature_thickness").get<double>();
+      c.feature_gravity = j.at("feature_gravity").get<double>();
+    }
     const json& r = j.at("material_range");
     c.material_range.area_density_min = r.at("area_density_min").get<double>();
     c.material_range.area_density_max = r.at("area_density_max").get<double>();

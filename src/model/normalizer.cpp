@@ -93,6 +93,7 @@ void FeatureNormalizer::update_cache() {
 
 Normalizers Normalizers::for_config(const NetworkConfig& config) {
   Normalizers n;
+  n.node = FeatureNormalizer(config.node_normalized_features());
   n.edge.assign(config.num_levels(), FeatureNormalizer(kEdgeNormalizedFeatures));
   return n;
 }

@@ -38,7 +38,7 @@ GraphTensors to_tensors(const GraphBatch& b, const std::vector<ScheduleStep>& st
   GraphTensors g;
   g.num_cloth = b.num_cloth;
   g.num_nodes = b.num_nodes;
-  g.node_features = float_tensor(b.node_features, b.num_nodes, kNodeContinuousFeatures);
+  g.node_features = float_tensor(b.node_features, b.num_nodes, b.node_width);
   g.node_type = long_tensor(b.node_type);
   g.node_level = long_tensor(b.node_level);
   g.levels.resize(b.levels.size());
@@ -156,11 +156,10 @@ torch::Tensor HoodNetworkImpl::forward(const GraphTensors& g) {
                     g.body_rows.size(), blocks_.size()));
   }
   const torch::Tensor& f = g.node_features;
-  const torch::Tensor node_in =
-      torch::cat({f.narrow(1, 0, 3), renormalised(type_embedding_).index_select(0, g.node_type),
-                  renormalised(level_embedding_).index_select(0, g.node_level),
-                  f.narrow(1, 3, kNodeContinuousFeatures - 3)},
-                 1);
+  const torch::Tensor node_in = torch::cat(
+      {f.narrow(1, 0, 3), renormalised(type_embedding_).index_select(0, g.node_type),
+       renormalised(level_embedding_).index_select(0, g.node_level), f.narrow(1, 3, f.size(1) - 3)},
+      1);
   torch::Tensor v = node_encoder_(node_in);
   std::map<int, torch::Tensor> e;
   for (int l : used_levels_) e[l] = edge_encoders_.at(l)(g.levels.at(l).features);

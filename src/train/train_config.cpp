@@ -138,6 +138,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   net.get("node_type_embedding_size", &n.node_type_embedding_size);
   net.get("level_embedding_size", &n.level_embedding_size);
   net.get("body_edge_radius", &n.body_edge_radius);
+  net.get("jacobi_step_feature", &n.jacobi_step_feature);
   net.finish();
 
   MapReader mat(top.child("material_range"), "material_range", name);
@@ -162,6 +163,9 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   phys.get("friction_smoothing", &p.friction_smoothing);
   phys.get("contact_search_radius", &p.contact_search_radius);
   phys.finish();
+  // The Jacobi-step feature uses the training's physics; the model file keeps them.
+  n.feature_thickness = p.thickness;
+  n.feature_gravity = p.gravity;
 
   MapReader data(top.child("data"), "data", name);
   data.get("garments", &c.garments);
@@ -325,6 +329,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "node_type_embedding_size" << YAML::Value << n.node_type_embedding_size;
   out << YAML::Key << "level_embedding_size" << YAML::Value << n.level_embedding_size;
   out << YAML::Key << "body_edge_radius" << YAML::Value << n.body_edge_radius;
+  out << YAML::Key << "jacobi_step_feature" << YAML::Value << n.jacobi_step_feature;
   out << YAML::EndMap;
   const MaterialRange& r = n.material_range;
   out << YAML::Key << "material_range" << YAML::Value << YAML::BeginMap;

@@ -6,6 +6,7 @@
 
 #include "../common/grid_mesh.h"
 #include "hood_cloth/model/graph_inputs.h"
+#include "hood_cloth/physics/jacobi_step.h"
 
 namespace hood_cloth {
 namespace {
@@ -174,6 +175,65 @@ TEST(GraphBuilder, FeatureShapesAndValues) {
     EXPECT_FLOAT_EQ(r[7], f[7]);
     EXPECT_FLOAT_EQ(r[8], f[8]);
   }
+}
+
+TEST(GraphBuilder, JacobiStepFeatureSitsBeforeTheMaterialValues) {
+  Scene s;
+  NetworkConfig config = small_config();
+  config.jacobi_step_feature = true;
+  config.feature_thickness = 6e-4;
+  config.feature_gravity = 9.7;
+  GraphBuilder builder(config);
+  GraphBatch b, plain;
+  GarmentStepInput in = s.input();
+  in.material.mu = 30000;
+  in.material.bending = 2e-4;
+  builder.begin(&b);
+  builder.add(in, &b);
+  builder.finish(&b);
+  GraphBuilder plain_builder(small_config());
+  plain_builder.begin(&plain);
+  plain_builder.add(in, &plain);
+  plain_builder.finish(&plain);
+
+  const int w = kNodeContinuousFeatures + kJacobiStepFeatures;
+  ASSERT_EQ(config.node_continuous_features(), w);
+  ASSERT_EQ(b.node_width, w);
+  ASSERT_EQ(plain.node_width, kNodeContinuousFeatures);
+  ASSERT_EQ(b.node_features.size(), static_cast<size_t>(b.num_nodes) * w);
+  // The step at the inertial guess, pinned vertices at their targets.
+  Points inertial = 2.0 * s.x_curr - s.x_prev;
+  inertial.row(0) = s.targets.row(0);
+  inertial.row(6) = s.targets.row(6);
+  Points step;
+  jacobi_step(*s.graph.geometry, s.graph.jacobi_coefficients, in.material, s.mass, 6e-4, 9.7, in.dt,
+              inertial, &step);
+  bool moved = false;
+  for (int r = 0; r < b.num_nodes; ++r) {
+    const float* f = &b.node_features[static_cast<size_t>(r) * w];
+    const float* p = &plain.node_features[static_cast<size_t>(r) * kNodeContinuousFeatures];
+    // The other columns are the plain batch's, the material values moved 3 to the right.
+    for (int c = 0; c < kNodeNormalizedFeatures; ++c) ASSERT_EQ(f[c], p[c]) << r;
+    for (int c = kNodeNormalizedFeatures; c < kNodeContinuousFeatures; ++c) {
+      ASSERT_EQ(f[c + kJacobiStepFeatures], p[c]) << r;
+    }
+    const bool zero = r >= b.num_cloth || r == 0 || r == 6;  // body and pinned nodes
+    for (int k = 0; k < 3; ++k) {
+      const float expected = zero ? 0.0f : static_cast<float>(step(r, k));
+      ASSERT_EQ(f[kNodeNormalizedFeatures + k], expected) << r << " " << k;
+    }
+    moved = moved || (!zero && step.row(r).norm() > 1e-6);
+  }
+  EXPECT_TRUE(moved);
+
+  // The normalisers cover the step; a plain network's do not fit this batch.
+  Normalizers norm = Normalizers::for_config(config);
+  EXPECT_EQ(norm.node.size(), kNodeNormalizedFeatures + kJacobiStepFeatures);
+  accumulate_batch(b, &norm);
+  normalize_batch(norm, &b);
+  Normalizers plain_norm = Normalizers::for_config(small_config());
+  EXPECT_THROW(accumulate_batch(plain, &norm), ModelError);
+  EXPECT_THROW(normalize_batch(plain_norm, &b), ModelError);
 }
 
 TEST(GraphBuilder, BatchesGarmentsWithOffsetIndices) {

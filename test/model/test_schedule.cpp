@@ -1,6 +1,8 @@
 // Schedule parsing (reference syntax), network config validation and JSON round trip.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <limits>
 #include <string>
@@ -109,6 +111,39 @@ TEST(NetworkConfig, ValidatesAndRoundTripsThroughJson) {
     }
   }
   EXPECT_THROW(NetworkConfig::from_json("nope", "j"), ModelError);
+}
+
+TEST(NetworkConfig, JacobiStepFieldsRoundTripAndAreOptionalInOldFiles) {
+  NetworkConfig c;
+  c.jacobi_step_feature = true;
+  c.feature_thickness = 6e-4;
+  c.feature_gravity = 9.7;
+  EXPECT_EQ(c.node_input_size(), 27);
+  EXPECT_EQ(c.node_normalized_features(), 11);
+  const NetworkConfig d = NetworkConfig::from_json(c.to_json(), "json");
+  EXPECT_TRUE(d.jacobi_step_feature);
+  EXPECT_EQ(d.feature_thickness, 6e-4);
+  EXPECT_EQ(d.feature_gravity, 9.7);
+  EXPECT_EQ(d.to_json(), c.to_json());
+
+  // A file written before the feature existed: no such keys, the feature off.
+  nlohmann::json old = nlohmann::json::parse(c.to_json());
+  old.erase("jacobi_step_feature");
+  old.erase("feature_thickness");
+  old.erase("feature_gravity");
+  const NetworkConfig o = NetworkConfig::from_json(old.dump(), "old");
+  EXPECT_FALSE(o.jacobi_step_feature);
+  EXPECT_EQ(o.node_input_size(), 24);
+
+  nlohmann::json wrong = nlohmann::json::parse(c.to_json());
+  wrong["jacobi_step_feature"] = "yes";
+  EXPECT_THROW(NetworkConfig::from_json(wrong.dump(), "j"), ModelError);
+  NetworkConfig bad = c;
+  bad.feature_thickness = 0.0;
+  EXPECT_THROW(bad.validate("t"), ModelError);
+  bad = c;
+  bad.feature_gravity = std::nan("");
+  EXPECT_THROW(bad.validate("t"), ModelError);
 }
 
 TEST(NetworkConfig, MaterialFeaturesSpanTheUnitIntervalOverTheRange) {

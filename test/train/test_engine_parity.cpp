@@ -231,5 +231,33 @@ TEST(EngineParity, SingleLevelNetworkMatchesLibtorch) {
             kTolerance);
 }
 
+// The Jacobi-step node feature (3 more node columns, config/train/small_relaxed_jacobi.yaml)
+// reaches both forwards the same way, through a model file that stores the flag.
+TEST(EngineParity, JacobiStepFeatureNetworkMatchesLibtorch) {
+  NetworkConfig config = parity_config();
+  config.jacobi_step_feature = true;
+  Fixture f(config);
+  ASSERT_TRUE(f.model.config.jacobi_step_feature);
+  ASSERT_EQ(f.model.normalizers.node.size(), kNodeNormalizedFeatures + kJacobiStepFeatures);
+  NetworkPredictor predictor(f.model);
+  InferenceEngine engine(f.model);
+  const Frame20 at(f, 300);
+  const std::vector<GarmentStepInput>& inputs = at.inputs;
+  const std::vector<Points> expected = predictor.predict(inputs);
+  std::vector<Points> actual;
+  engine.predict(inputs, &actual);
+  ASSERT_EQ(actual.size(), expected.size());
+  for (size_t i = 0; i < actual.size(); ++i) {
+    EXPECT_LT(relative_error(actual[i], expected[i]), kTolerance) << inputs[i].graph->name;
+  }
+  const GraphBatch& normalised = engine.last_batch();
+  EXPECT_EQ(normalised.node_width, kNodeContinuousFeatures + kJacobiStepFeatures);
+  EXPECT_LT(relative_error(engine.forward(normalised), f.torch_accelerations(normalised)),
+            kTolerance);
+  // A plain model's engine refuses the wider batch rather than read it wrongly.
+  InferenceEngine plain(Fixture::get().model);
+  EXPECT_THROW(plain.forward(normalised), ModelError);
+}
+
 }  // namespace
 }  // namespace hood_cloth

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "hood_cloth/graph/hierarchy.h"
 #include "hood_cloth/model/network_config.h"
 #include "hood_cloth/model/normalizer.h"
+#include "hood_cloth/physics/cloth.h"
 
 namespace hood_cloth {
 
@@ -33,12 +35,17 @@ struct GarmentGraph {
   /// Per level, the rest-shape part of every directed edge's features: X_src - X_dst (3) and its
   /// norm, 4 floats per edge.
   std::vector<std::vector<float>> rest_edge;
+  /// The rest shape as the energies see it (its material is a placeholder) and the per-vertex
+  /// stiffness coefficients of the Jacobi-step feature (physics/jacobi_step.h).
+  std::shared_ptr<const ClothModel> geometry;
+  Eigen::VectorXd jacobi_coefficients;
 
   /// Number of garment vertices (N).
   int num_vertices() const { return static_cast<int>(rest.rows()); }
   /// Builds the graph of a rest mesh (manifold, consistently oriented) with `num_coarse_levels`
   /// coarse levels. Throws ModelError naming `name` on pinned indices out of range; MeshError /
-  /// GraphError from the topology and hierarchy builders.
+  /// GraphError from the topology and hierarchy builders; PhysicsError from ClothModel::build
+  /// (degenerate or inconsistently oriented rest triangles).
   static GarmentGraph build(const TriMesh& rest, std::vector<int> pinned, int num_coarse_levels,
                             const std::string& name);
 };
@@ -59,7 +66,9 @@ struct GraphBatch {
   std::vector<int> cloth_offset{0};
   /// Body nodes of garment g: [body_offset[g], body_offset[g + 1]) (global node indices).
   std::vector<int> body_offset;
-  /// num_nodes x kNodeContinuousFeatures (see network_config.h), raw until normalize_batch().
+  /// Continuous features per node: NetworkConfig::node_continuous_features().
+  int node_width = kNodeContinuousFeatures;
+  /// num_nodes x node_width (see network_config.h), raw until normalize_batch().
   std::vector<float> node_features;
   std::vector<std::int64_t> node_type;   ///< num_nodes, NodeType
   std::vector<std::int64_t> node_level;  ///< num_nodes, deepest hierarchy level (body: 0)
@@ -113,7 +122,9 @@ class GraphBuilder {
   /// Appends one garment (features raw). Body edges: each garment vertex to its nearest body
   /// vertex within config.body_edge_radius (graph/body_edges.h). Pinned vertices enter the
   /// features at their pin target with velocity target - x_t, as HOOD's replace_pinned_verts
-  /// does, so the network sees where the pins go. Throws ModelError on null or mismatched
+  /// does, so the network sees where the pins go. With config.jacobi_step_feature, the cloth
+  /// nodes get the Jacobi step at the inertial guess (pinned ones at their targets; pinned and
+  /// body nodes get 0). Throws ModelError on null or mismatched
   /// inputs, a graph built with fewer levels than the config needs, or non-positive masses.
   void add(const GarmentStepInput& input, GraphBatch* batch);
   /// Finishes the batch: appends the body nodes after the cloth nodes and offsets their indices.
@@ -127,7 +138,7 @@ class GraphBuilder {
   NetworkConfig config_;
   std::vector<int> used_levels_;
   BodyEdges body_edges_;
-  Points normals_, x_feat_;
+  Points normals_, x_feat_, x_inertial_, jacobi_step_;
   std::vector<int> body_node_;  // body vertex -> local body node index (-1 none), per garment
   // Body nodes of the batch in progress, appended by finish().
   std::vector<float> body_features_;

@@ -13,10 +13,14 @@
 namespace hood_cloth {
 
 /// Continuous node features, in order: velocity x_t - x_{t-1} (3, m per frame), unit vertex
-/// normal (3), time step (1, s), log(mass) (1, log kg), bending, mu, lambda mapped to [0, 1]
-/// (3). The first kNodeNormalizedFeatures are standardised; the material values are not.
+/// normal (3), time step (1, s), log(mass) (1, log kg), with NetworkConfig::jacobi_step_feature
+/// the Jacobi step (3, m; physics/jacobi_step.h), then bending, mu, lambda mapped to [0, 1] (3).
+/// The first NetworkConfig::node_normalized_features() are standardised; the material values are
+/// not. These constants are the widths without the Jacobi step.
 constexpr int kNodeContinuousFeatures = 11;
 constexpr int kNodeNormalizedFeatures = 8;
+/// Width of the optional Jacobi-step node feature.
+constexpr int kJacobiStepFeatures = 3;
 /// Garment edge features (mesh edges and coarse edges): x_src - x_dst at t (3), its norm, the
 /// same at rest (3), its norm, dt, then the 3 material values (not standardised).
 constexpr int kEdgeFeatures = 12;
@@ -56,24 +60,40 @@ struct NetworkConfig {
   /// The material ranges the material features are mapped to [0, 1] over (log scale for mu and
   /// bending, linear for lambda).
   MaterialRange material_range;
+  /// Whether the nodes see one Jacobi step of the stretch, bending and gravity terms from the
+  /// inertial guess 2 x_t - x_{t-1} (physics/jacobi_step.h): the local force residual, in metres,
+  /// which the edge features only hold as small differences of large numbers. Not in HOOD.
+  bool jacobi_step_feature = false;
+  /// The physics constants that step uses (the training's PhysicsParams): m and m/s^2.
+  double feature_thickness = 4.7e-4;
+  double feature_gravity = 9.81;
 
   /// Number of hierarchy levels, fine included.
   int num_levels() const { return num_coarse_levels + 1; }
   /// Width of the node encoder's input: continuous features plus both embeddings.
   int node_input_size() const {
-    return kNodeContinuousFeatures + node_type_embedding_size + level_embedding_size;
+    return node_continuous_features() + node_type_embedding_size + level_embedding_size;
+  }
+  /// Continuous node features per node (11, or 14 with the Jacobi step).
+  int node_continuous_features() const {
+    return kNodeContinuousFeatures + (jacobi_step_feature ? kJacobiStepFeatures : 0);
+  }
+  /// The standardised ones among them (8, or 11 with the Jacobi step).
+  int node_normalized_features() const {
+    return kNodeNormalizedFeatures + (jacobi_step_feature ? kJacobiStepFeatures : 0);
   }
   /// The parsed schedule. Throws ModelError when it does not parse.
   std::vector<ScheduleStep> steps() const;
   /// Throws ModelError naming `where` and the field when a value is out of range (sizes < 1 or
   /// above kMaxNetworkWidth / kMaxHiddenLayers,
   /// coarse levels outside [0, 8], radius not finite and > 0, material ranges not ordered and
-  /// positive, schedule invalid).
+  /// positive, schedule invalid, feature thickness or gravity not finite, thickness not > 0).
   void validate(const std::string& where) const;
   /// JSON text of every field.
   std::string to_json() const;
-  /// Parses to_json() output and validates it. Throws ModelError naming `where` on malformed
-  /// JSON, a missing or mistyped field, or an invalid value.
+  /// Parses to_json() output and validates it (the Jacobi-step fields are optional: files written
+  /// before them have none). Throws ModelError naming `where` on malformed JSON, a missing or
+  /// mistyped field, or an invalid value.
   static NetworkConfig from_json(const std::string& text, const std::string& where);
 };
 

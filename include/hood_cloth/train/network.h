@@ -23,7 +23,7 @@ struct EdgeTensors {
 /// schedule step.
 struct GraphTensors {
   std::int64_t num_cloth = 0, num_nodes = 0;
-  torch::Tensor node_features;          ///< [num_nodes, kNodeContinuousFeatures]
+  torch::Tensor node_features;          ///< [num_nodes, node_width]
   torch::Tensor node_type, node_level;  ///< [num_nodes] int64
   std::vector<EdgeTensors> levels;      ///< per hierarchy level (undefined when unused)
   EdgeTensors body;                     ///< 2P directed body edges
