@@ -20,6 +20,10 @@ network:
   node_type_embedding_size: 9   # HOOD's 24 node features
   level_embedding_size: 4
   body_edge_radius: 0.03        # m
+  # Not in HOOD: each cloth node also sees one Jacobi step of the stretch, bending and gravity
+  # terms at the inertial guess (3 node features, m; physics/jacobi_step.h), with the physics:
+  # section's thickness and gravity. models/small_relaxed_jacobi/README.md measures it.
+  jacobi_step_feature: false
 
 # Materials sampled once per sequence (HOOD's ranges); the network's material features are
 # mapped to [0, 1] over the same ranges.

@@ -61,6 +61,21 @@ TEST(TrainConfig, DefaultFileLoadsAndRoundTrips) {
   EXPECT_EQ(again.network.to_json(), c.network.to_json());
 }
 
+TEST(TrainConfig, JacobiStepFeatureTakesTheTrainingsPhysics) {
+  const TrainConfig c = TrainConfig::parse(
+      "network: {jacobi_step_feature: true}\nphysics: {thickness: 6.0e-4, gravity: 9.7}\n", "j");
+  EXPECT_TRUE(c.network.jacobi_step_feature);
+  EXPECT_EQ(c.network.feature_thickness, 6.0e-4);
+  EXPECT_EQ(c.network.feature_gravity, 9.7);
+  EXPECT_EQ(c.network.node_input_size(), 27);
+  EXPECT_TRUE(TrainConfig::parse(c.to_yaml(), "again").network.jacobi_step_feature);
+  EXPECT_FALSE(TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/default.yaml")
+                   .network.jacobi_step_feature);
+  EXPECT_TRUE(
+      TrainConfig::load(std::string(HOOD_SOURCE_DIR) + "/config/train/small_relaxed_jacobi.yaml")
+          .network.jacobi_step_feature);
+}
+
 TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   const auto expect = [](const std::string& yaml, const std::string& fragment) {
     try {
