@@ -208,6 +208,27 @@ TEST(EngineParity, RolloutOf100FramesMatchesLibtorchAtEveryFrame) {
       static_cast<int>(engine_seq.x_curr().rows()), frames, worst_a, worst_x, worst_dx);
 }
 
+// Every garment at frame 20 (noise seeded by `seed`) through the engine and through libtorch, on
+// f's model: positions from predict() and accelerations from forward() agree within kTolerance.
+// Returns the engine's last normalised batch.
+const GraphBatch& expect_engine_matches_libtorch(Fixture& f, InferenceEngine& engine,
+                                                 unsigned seed) {
+  NetworkPredictor predictor(f.model);
+  const Frame20 at(f, seed);
+  const std::vector<GarmentStepInput>& inputs = at.inputs;
+  const std::vector<Points> expected = predictor.predict(inputs);
+  std::vector<Points> actual;
+  engine.predict(inputs, &actual);
+  EXPECT_EQ(actual.size(), expected.size());
+  for (size_t i = 0; i < actual.size() && i < expected.size(); ++i) {
+    EXPECT_LT(relative_error(actual[i], expected[i]), kTolerance) << inputs[i].graph->name;
+  }
+  const GraphBatch& normalised = engine.last_batch();
+  EXPECT_LT(relative_error(engine.forward(normalised), f.torch_accelerations(normalised)),
+            kTolerance);
+  return normalised;
+}
+
 // The single-level baseline (config/train/single_level.yaml: no coarse levels, every step on
 // the mesh edges) runs on the same engine code paths with nothing to pool or broadcast.
 TEST(EngineParity, SingleLevelNetworkMatchesLibtorch) {
@@ -215,20 +236,8 @@ TEST(EngineParity, SingleLevelNetworkMatchesLibtorch) {
   config.num_coarse_levels = 0;
   config.schedule = "f|f|f";
   Fixture f(config);
-  NetworkPredictor predictor(f.model);
   InferenceEngine engine(f.model);
-  const Frame20 at(f, 200);
-  const std::vector<GarmentStepInput>& inputs = at.inputs;
-  const std::vector<Points> expected = predictor.predict(inputs);
-  std::vector<Points> actual;
-  engine.predict(inputs, &actual);
-  ASSERT_EQ(actual.size(), expected.size());
-  for (size_t i = 0; i < actual.size(); ++i) {
-    EXPECT_LT(relative_error(actual[i], expected[i]), kTolerance) << inputs[i].graph->name;
-  }
-  const GraphBatch& normalised = engine.last_batch();
-  EXPECT_LT(relative_error(engine.forward(normalised), f.torch_accelerations(normalised)),
-            kTolerance);
+  expect_engine_matches_libtorch(f, engine, 200);
 }
 
 // The Jacobi-step node feature (3 more node columns, config/train/small_relaxed_jacobi.yaml)
@@ -239,21 +248,9 @@ TEST(EngineParity, JacobiStepFeatureNetworkMatchesLibtorch) {
   Fixture f(config);
   ASSERT_TRUE(f.model.config.jacobi_step_feature);
   ASSERT_EQ(f.model.normalizers.node.size(), kNodeNormalizedFeatures + kJacobiStepFeatures);
-  NetworkPredictor predictor(f.model);
   InferenceEngine engine(f.model);
-  const Frame20 at(f, 300);
-  const std::vector<GarmentStepInput>& inputs = at.inputs;
-  const std::vector<Points> expected = predictor.predict(inputs);
-  std::vector<Points> actual;
-  engine.predict(inputs, &actual);
-  ASSERT_EQ(actual.size(), expected.size());
-  for (size_t i = 0; i < actual.size(); ++i) {
-    EXPECT_LT(relative_error(actual[i], expected[i]), kTolerance) << inputs[i].graph->name;
-  }
-  const GraphBatch& normalised = engine.last_batch();
+  const GraphBatch& normalised = expect_engine_matches_libtorch(f, engine, 300);
   EXPECT_EQ(normalised.node_width, kNodeContinuousFeatures + kJacobiStepFeatures);
-  EXPECT_LT(relative_error(engine.forward(normalised), f.torch_accelerations(normalised)),
-            kTolerance);
   // A plain model's engine refuses the wider batch rather than read it wrongly.
   InferenceEngine plain(Fixture::get().model);
   EXPECT_THROW(plain.forward(normalised), ModelError);
