@@ -44,13 +44,13 @@ GarmentGraph GarmentGraph::build(const TriMesh& rest, std::vector<int> pinned,
   g.node_type.assign(n, kNodeNormal);
   for (int v : g.pinned) g.node_type[v] = kNodePinned;
 
-  const MeshTopology topology = build_topology(rest);
+  // The energies' view of the rest shape; its topology is the hierarchy's too.
   auto geometry = std::make_shared<ClothModel>(ClothModel::build(rest, Material{}, g.pinned, name));
   g.jacobi_coefficients = jacobi_stiffness_coefficients(*geometry);
-  g.geometry = std::move(geometry);
   HierarchyOptions options;
   options.num_coarse_levels = num_coarse_levels;
-  g.hierarchy = build_hierarchy(topology, options);
+  g.hierarchy = build_hierarchy(geometry->topology, options);
+  g.geometry = std::move(geometry);
 
   const int levels = g.hierarchy.num_levels();
   g.on_level.assign(levels, std::vector<std::uint8_t>(n, 0));
@@ -288,9 +288,10 @@ void body_pairs_on_levels(const GraphBatch& batch, const std::vector<int>& level
 
 namespace {
 
-// The node normaliser covers every continuous column but the 3 material values.
+// The node normaliser covers every continuous column but the material values.
 void check_node_width(const GraphBatch& batch, const FeatureNormalizer& node, const char* where) {
-  if (batch.node_width != node.size() + 3) {
+  constexpr int kMaterialColumns = kNodeContinuousFeatures - kNodeNormalizedFeatures;
+  if (batch.node_width != node.size() + kMaterialColumns) {
     throw ModelError(fmt::format(
         "{}: the batch has {} node features, the node normaliser fits {} (+3 material values)",
         where, batch.node_width, node.size()));
