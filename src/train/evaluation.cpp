@@ -14,7 +14,9 @@
 
 #include "hood_cloth/model/engine.h"
 #include "hood_cloth/model/model_file.h"
+#include "hood_cloth/physics/jacobi_step.h"
 #include "hood_cloth/physics/newton.h"
+#include "hood_cloth/physics/segment_search.h"
 #include "hood_cloth/sim/simulator.h"
 #include "hood_cloth/train/network.h"
 #include "hood_cloth/train/torch_runtime.h"
@@ -137,7 +139,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::vector<Points> reference;
       std::map<std::string, std::vector<double>> ratios, gaps;
       std::map<std::string, std::pair<double, int>> sq;
-      std::vector<std::string> one_step_methods{"network", "coasting"};
+      std::vector<std::string> one_step_methods{"network", "network_line_search", "coasting",
+                                                "jacobi"};
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
       for (const auto& r : refiners) one_step_methods.push_back(r.first);
       std::map<std::string, std::vector<double>> step_ms;
@@ -146,6 +149,8 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       newton_stats.method = "newton";
       newton_stats.frames = frames;
       double inside = 0, vertex_frames = 0;
+      Points jacobi_displacement;
+      SegmentSearch segment_search;
       {
         Sequence ref(data, start, config.physics, config.dt, config.settle_dt, rng);
         reference.push_back(ref.x_curr());
@@ -180,6 +185,26 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               std::vector<Points> out;
               engine.predict({ref.graph_input()}, &out);
               y = out.front();
+            });
+            // The network's step with the potential's line search from coasting
+            // (physics/segment_search.h), timed as the prediction plus the search.
+            timed("network_line_search", [&](Points& y) {
+              y = candidates.at("network");
+              segment_search.run(pot, x_in, &y);
+            });
+            step_ms["network_line_search"].back() += step_ms["network"].back();
+            // One Jacobi iteration of the stretch, bending and gravity terms from coasting
+            // (physics/jacobi_step.h): no learning, about one gradient evaluation's cost.
+            timed("jacobi", [&](Points& y) {
+              const GarmentStepInput in = ref.graph_input();
+              jacobi_step(*in.graph->geometry, in.graph->jacobi_coefficients, in.material, *in.mass,
+                          config.physics.thickness, config.physics.gravity, in.dt, y,
+                          &jacobi_displacement);
+              for (int v = 0; v < y.rows(); ++v) {
+                if (in.graph->node_type[static_cast<size_t>(v)] != kNodePinned) {
+                  y.row(v) += jacobi_displacement.row(v);
+                }
+              }
             });
             const auto add_solver_work = [&](const std::string& name, const NewtonReport& report) {
               auto& [sum, steps] = step_counts[name];
@@ -265,8 +290,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           return x;
         };
       };
-      std::vector<std::pair<std::string, Method>> methods{{"network", network},
-                                                          {"coasting", coasting}};
+      const Method network_line_search = [&segment_search, network](Sequence& s) {
+        Points x = network(s);
+        segment_search.run(s.potential(), s.coasting_step(), &x);
+        return x;
+      };
+      std::vector<std::pair<std::string, Method>> methods{
+          {"network", network},
+          {"network_line_search", network_line_search},
+          {"coasting", coasting}};
       for (auto& [name, solver] : truncated) {
         methods.emplace_back(name, truncated_from(&solver, coasting));
       }

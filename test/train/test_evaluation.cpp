@@ -51,8 +51,9 @@ evaluation:
     EXPECT_FALSE(e.garment_held_out);  // trained on here
     std::map<std::string, OneStepStats> by;
     for (const OneStepStats& s : e.one_step) by[s.method] = s;
-    for (const char* m : {"network", "coasting", "newton_1", "newton_2", "newton_3", "newton_5",
-                          "network_newton_1", "network_newton_3"}) {
+    for (const char* m :
+         {"network", "network_line_search", "coasting", "jacobi", "newton_1", "newton_2",
+          "newton_3", "newton_5", "network_newton_1", "network_newton_3"}) {
       ASSERT_TRUE(by.count(m)) << m;
       EXPECT_EQ(by[m].samples, 2) << m;
       EXPECT_GE(by[m].median_ms, 0.0) << m;
@@ -61,7 +62,12 @@ evaluation:
     EXPECT_DOUBLE_EQ(by["coasting"].median_r, 1.0);
     EXPECT_GT(by["newton_1"].median_ms, 0.0);
     // The solver's work per step: counted for the Newton methods only.
-    for (const char* m : {"network", "coasting"}) EXPECT_TRUE(std::isnan(by[m].mean_iterations));
+    for (const char* m : {"network", "coasting", "jacobi"}) {
+      EXPECT_TRUE(std::isnan(by[m].mean_iterations)) << m;
+    }
+    // The Jacobi step moves the garment: not the coasting state (its RMS distance to x* differs).
+    EXPECT_NE(by["jacobi"].rms_mm, by["coasting"].rms_mm);
+    for (double jr : by["jacobi"].sample_r) EXPECT_TRUE(std::isfinite(jr));
     for (const auto& [m, cap] : std::vector<std::pair<std::string, int>>{
              {"newton_1", 1}, {"newton_3", 3}, {"network_newton_1", 1}, {"network_newton_3", 3}}) {
       const OneStepStats& n = by[m];
@@ -81,15 +87,21 @@ evaluation:
     const std::vector<double>& refined_r = by["network_newton_1"].sample_r;
     ASSERT_EQ(refined_r.size(), net_r.size());
     for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined_r[i], net_r[i] + 1e-9) << i;
+    // The line search from coasting ends at or below both the network's step and coasting.
+    const std::vector<double>& searched_r = by["network_line_search"].sample_r;
+    ASSERT_EQ(searched_r.size(), net_r.size());
+    for (size_t i = 0; i < net_r.size(); ++i) {
+      EXPECT_LE(searched_r[i], std::min(net_r[i], 1.0) + 1e-9) << i;
+    }
     // Nor do two more (the same line search from a better start).
     const std::vector<double>& refined3_r = by["network_newton_3"].sample_r;
     ASSERT_EQ(refined3_r.size(), net_r.size());
     for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined3_r[i], refined_r[i] + 1e-9) << i;
     std::set<std::string> rollouts;
     for (const RolloutStats& s : e.rollouts) rollouts.insert(s.method);
-    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "coasting", "newton_1", "newton_2",
-                                               "newton_3", "newton_5", "network_newton_1",
-                                               "network_newton_3", "newton"}));
+    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "network_line_search", "coasting",
+                                               "newton_1", "newton_2", "newton_3", "newton_5",
+                                               "network_newton_1", "network_newton_3", "newton"}));
     for (const RolloutStats& s : e.rollouts) {
       EXPECT_EQ(s.frames, 4) << s.method;
       // The worst frame holds at least the mean share of vertices inside, at most all of them.
@@ -107,7 +119,7 @@ evaluation:
   EXPECT_EQ(j["blas"]["library"], blas_runtime().library);  // what the run's Newton ran on
   EXPECT_NE(log.str().find("[hood_eval] BLAS: "), std::string::npos);
   const std::string csv = eval_one_step_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 8 * r.cases.size()));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 10 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
   // Every sample with an r also has its energy at stake, and the split counts them all.

@@ -11,7 +11,10 @@
 // Newton stopped after 1, 2, 3 and 5 iterations per step. Both measures also
 // for "network_newton_K" (K from config.eval.refine_iterations): K Newton iterations started from
 // the network's step instead of from coasting (the network as the reference solver's initial
-// guess).
+// guess), and for "network_line_search": the network's step moved along the segment from
+// coasting to the lowest potential of a few trials (physics/segment_search.h). One step only,
+// "jacobi": one Jacobi iteration of the stretch, bending and gravity terms from coasting
+// (physics/jacobi_step.h), the cheapest non-learned step.
 #pragma once
 
 #include <iosfwd>
