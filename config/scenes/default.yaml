@@ -30,6 +30,9 @@ solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # potential, the network as Newton's initial guess: each costs about one reference iteration;
 # and refine_contact_rounds: R to refresh the contacts after them as contact_rounds does for
 # Newton, N more iterations per round that adds contacts: none where nothing is inside the body)
+# (add line_search: true to move the network's step along the segment from coasting to the
+# lowest incremental potential of a few trials, one gradient and 2 - 5 energy values, before any
+# refinement: the step then never ends above both coasting and the network's own step)
 # Optional, defaults shown (sim/scene_config.h): the rest switch (both solvers) holds a still
 # garment with no solver run until its pins or the body near it move; the fallback guard
 # (network solver) replaces a network step that is not finite, overstretched or deep in the

@@ -285,7 +285,7 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
         s, w,
         {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
          "contact_rounds", "weights", "threads", "report_energy", "precision", "refine_iterations",
-         "refine_contact_rounds", "max_substeps", "substep_strain"});
+         "refine_contact_rounds", "line_search", "max_substeps", "substep_strain"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
@@ -293,6 +293,7 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(s, "precision", w, cfg.network.precision);
     read_opt(s, "refine_iterations", w, cfg.network.refine_iterations);
     read_opt(s, "refine_contact_rounds", w, cfg.network.refine_contact_rounds);
+    read_opt(s, "line_search", w, cfg.network.line_search);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);

@@ -388,7 +388,8 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   // network's prediction is measured with it (unless network.report_energy is off: then it is
   // prepared only when the fallback needs Newton's step).
   const bool prepare_all = !engine_ || model_.config.network.report_energy ||
-                           model_.config.network.refine_iterations > 0;
+                           model_.config.network.refine_iterations > 0 ||
+                           model_.config.network.line_search;
   for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
@@ -593,6 +594,11 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     r.converged = true;
     state.last_reports[g].energy_reported = prepared_[g] != 0;
     if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
+    if (model_.config.network.line_search) {
+      w.coasting = 2.0 * state.x_curr[g] - state.x_prev[g];
+      for (int v : model_.garments[g].cloth.pinned) w.coasting.row(v) = w.pin_targets.row(v);
+      segment_search_.run(*w.potential, w.coasting, &w.x_next);
+    }
     if (model_.config.network.refine_iterations > 0) {
       r = solve_with_contact_refresh(w.refine, *w.potential, w.inputs,
                                      bvh_built_ ? &bvh_next_ : nullptr, w.x_next);

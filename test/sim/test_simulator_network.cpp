@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -263,6 +264,55 @@ TEST(NetworkSolver, RefineIterationsTakeTheStepToNewtonsMinimum) {
   const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
   EXPECT_NE(e.find("solver.refine_iterations"), std::string::npos) << e;
   EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
+}
+
+// solver.line_search: the network's step moved along the segment from coasting. From the same
+// state it lies on that segment and its energy is at most the plain step's (the random
+// network's steps are far from the minimum, so strictly below).
+TEST(NetworkSolver, LineSearchMovesTheStepAlongTheSegmentFromCoasting) {
+  const NetworkScene s(", line_search: true");
+  const SceneConfig searched = SceneConfig::load(s.scene);
+  EXPECT_TRUE(searched.network.line_search);
+  SceneConfig plain = searched;
+  plain.network.line_search = false;
+  const SceneModel plain_model = model_with_body(plain), searched_model = model_with_body(searched);
+  Simulator a(plain_model), b(searched_model);
+  SceneState sa;
+  a.reset(sa);
+  for (int k = 1; k <= 3; ++k) {
+    SceneState sb = sa;
+    const SceneState before = sa;
+    a.step(sa, frame_at(plain_model, k));
+    b.step(sb, frame_at(searched_model, k));
+    for (size_t g = 0; g < plain_model.garments.size(); ++g) {
+      const double ea = sa.last_reports[g].newton.energy.total(),
+                   eb = sb.last_reports[g].newton.energy.total();
+      EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
+      // x_b = coasting + alpha (x_a - coasting) for one alpha in [0, 2].
+      const Points coasting = 2.0 * before.x_curr[g] - before.x_prev[g];
+      const Points d = sa.x_curr[g] - coasting;
+      const Eigen::Index v = [&] {
+        Eigen::Index i;
+        d.rowwise().norm().maxCoeff(&i);
+        return i;
+      }();
+      const double alpha = (sb.x_curr[g] - coasting).row(v).dot(d.row(v)) / d.row(v).squaredNorm();
+      EXPECT_GE(alpha, 0.0);
+      EXPECT_LE(alpha, 2.0);
+      for (int u = 0; u < d.rows(); ++u) {
+        if (std::count(plain_model.garments[g].cloth.pinned.begin(),
+                       plain_model.garments[g].cloth.pinned.end(), u) > 0) {
+          continue;  // at the pin target in both
+        }
+        EXPECT_LE((sb.x_curr[g].row(u) - coasting.row(u) - alpha * d.row(u)).norm(), 1e-12)
+            << "garment " << g << " step " << k << " vertex " << u;
+      }
+    }
+    sa = sb;  // both go on from the searched state
+  }
+  const NetworkScene bad(", line_search: maybe");
+  const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+  EXPECT_NE(e.find("solver.line_search"), std::string::npos) << e;
 }
 
 // solver.refine_contact_rounds: a box that was far from the cloth at t is over it at t+1, its

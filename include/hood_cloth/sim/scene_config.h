@@ -89,6 +89,12 @@ struct NetworkSolverConfig {
   /// default, keeps the method's contacts (the nearest face at t). Scene key
   /// `solver: {refine_contact_rounds: ...}`, 0 - 100; used only with refine_iterations > 0.
   int refine_contact_rounds = 0;
+  /// Move the network's step along the segment from coasting (x_t + (x_t - x_{t-1}), pins at
+  /// their targets) to the lowest incremental potential of a few trials (SegmentSearch,
+  /// physics/segment_search.h: one gradient and 2 - 5 energy values), before any refinement, so
+  /// the published step is never above both coasting and the network's step in energy. Off by
+  /// default (HOOD publishes the network's step). Scene key `solver: {line_search: ...}`.
+  bool line_search = false;
 };
 
 /// Adaptive substeps of the Newton reference (scene keys `solver: {max_substeps, substep_strain}`).

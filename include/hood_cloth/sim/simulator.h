@@ -17,6 +17,7 @@
 #include "hood_cloth/model/model_file.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/physics/potential.h"
+#include "hood_cloth/physics/segment_search.h"
 #include "hood_cloth/sim/scene_config.h"
 
 namespace hood_cloth {
@@ -196,6 +197,7 @@ class Simulator {
     NewtonSolver refine;  // network solver: config.network.refine_iterations from its step
     StepInputs inputs;    // of the current step (the potential points into them)
     Points x_next, pin_targets;
+    Points coasting;                      // network solver with line_search: the search's start
     Points sub_prev, sub_curr, sub_pins;  // substeps (SubstepConfig)
   };
   std::vector<GarmentWork> work_;
@@ -209,8 +211,9 @@ class Simulator {
   PointGrid body_grid_;
   bool grid_built_ = false;
   Eigen::VectorXd gradient_;
-  std::vector<char> awake_;     // per garment, this step
-  std::vector<char> prepared_;  // per garment: its potential is prepared for this step
+  SegmentSearch segment_search_;  // network.line_search
+  std::vector<char> awake_;       // per garment, this step
+  std::vector<char> prepared_;    // per garment: its potential is prepared for this step
   // Substeps: the body between t and t+1 and its surface at a substep's ends.
   BodyFrame sub_from_, sub_to_;
   TriangleBVH sub_bvh_from_, sub_bvh_to_;
