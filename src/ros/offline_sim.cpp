@@ -169,11 +169,14 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   const int refine = network ? config.network.refine_iterations : 0;
   if (network) {
     summary["refine_iterations"] = refine;
+    summary["line_search"] = config.network.line_search;
     fmt::print(
-        "solver network: {} ({} engine thread(s), {} kernels{}); ms/step is the batch's "
-        "prediction{}\n",
+        "solver network: {} ({} engine thread(s), {} kernels{}{}); ms/step is the batch's "
+        "prediction{}{}\n",
         config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
+        config.network.line_search ? ", line search from coasting" : "",
         refine > 0 ? fmt::format(", {} Newton iteration(s) from its step", refine) : "",
+        config.network.line_search ? " and the garment's line search" : "",
         refine > 0 ? " and the garment's refinement" : "");
   } else {
     fmt::print("solver newton\n");

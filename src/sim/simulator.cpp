@@ -595,14 +595,18 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     state.last_reports[g].energy_reported = prepared_[g] != 0;
     if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
     if (model_.config.network.line_search) {
+      const auto search_start = std::chrono::steady_clock::now();
       w.coasting = 2.0 * state.x_curr[g] - state.x_prev[g];
       for (int v : model_.garments[g].cloth.pinned) w.coasting.row(v) = w.pin_targets.row(v);
       segment_search_.run(*w.potential, w.coasting, &w.x_next);
+      r.seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - search_start).count();
     }
     if (model_.config.network.refine_iterations > 0) {
+      const double before_refine = r.seconds;  // the prediction's and the search's
       r = solve_with_contact_refresh(w.refine, *w.potential, w.inputs,
                                      bvh_built_ ? &bvh_next_ : nullptr, w.x_next);
-      r.seconds += seconds;
+      r.seconds += before_refine;
       r.converged = true;
       continue;
     }

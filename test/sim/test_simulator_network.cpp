@@ -273,21 +273,27 @@ TEST(NetworkSolver, LineSearchMovesTheStepAlongTheSegmentFromCoasting) {
   const NetworkScene s(", line_search: true");
   const SceneConfig searched = SceneConfig::load(s.scene);
   EXPECT_TRUE(searched.network.line_search);
-  SceneConfig plain = searched;
+  SceneConfig plain = searched, refined = searched;
   plain.network.line_search = false;
-  const SceneModel plain_model = model_with_body(plain), searched_model = model_with_body(searched);
-  Simulator a(plain_model), b(searched_model);
+  refined.network.refine_iterations = 1;  // then a Newton iteration from the searched step
+  const SceneModel plain_model = model_with_body(plain), searched_model = model_with_body(searched),
+                   refined_model = model_with_body(refined);
+  Simulator a(plain_model), b(searched_model), c(refined_model);
   SceneState sa;
   a.reset(sa);
   for (int k = 1; k <= 3; ++k) {
-    SceneState sb = sa;
+    SceneState sb = sa, sc = sa;
     const SceneState before = sa;
     a.step(sa, frame_at(plain_model, k));
     b.step(sb, frame_at(searched_model, k));
+    c.step(sc, frame_at(refined_model, k));
     for (size_t g = 0; g < plain_model.garments.size(); ++g) {
       const double ea = sa.last_reports[g].newton.energy.total(),
-                   eb = sb.last_reports[g].newton.energy.total();
+                   eb = sb.last_reports[g].newton.energy.total(),
+                   ec = sc.last_reports[g].newton.energy.total();
       EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
+      EXPECT_LE(ec, eb + 1e-9 * (1.0 + std::abs(eb))) << "garment " << g << " step " << k;
+      EXPECT_EQ(sc.last_reports[g].newton.iterations, 1);
       // x_b = coasting + alpha (x_a - coasting) for one alpha in [0, 2].
       const Points coasting = 2.0 * before.x_curr[g] - before.x_prev[g];
       const Points d = sa.x_curr[g] - coasting;

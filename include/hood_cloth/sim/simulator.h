@@ -102,9 +102,11 @@ struct GarmentStepReport {
   /// Newton: the solve's report. Network: energy (IncrementalPotential terms at the prediction,
   /// J), gradient_norm (J/m, free DOFs: how far the prediction is from the implicit step's
   /// optimum), seconds (wall time of the step's batched prediction, shared by its garments) and
-  /// converged (true); iterations 0. With network.refine_iterations, the report of those Newton
-  /// iterations from the network's step (energy and gradient at the refined step; seconds the
-  /// prediction's and theirs; converged true: they stop at the count by design). With
+  /// converged (true); iterations 0. With network.line_search, energy and gradient at the
+  /// searched step, seconds the prediction's and the garment's search. With
+  /// network.refine_iterations, the report of those Newton iterations from the network's step
+  /// (energy and gradient at the refined step; seconds the prediction's, the search's and
+  /// theirs; converged true: they stop at the count by design). With
   /// network.report_energy false and no refinement, energy and gradient_norm are not computed
   /// (energy_reported false) unless the fallback ran Newton's step.
   NewtonReport newton;
