@@ -597,7 +597,7 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     if (model_.config.network.line_search) {
       const auto search_start = std::chrono::steady_clock::now();
       w.coasting = 2.0 * state.x_curr[g] - state.x_prev[g];
-      for (int v : model_.garments[g].cloth.pinned) w.coasting.row(v) = w.pin_targets.row(v);
+      w.potential->apply_pins(w.coasting);
       segment_search_.run(*w.potential, w.coasting, &w.x_next);
       r.seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - search_start).count();
