@@ -12,5 +12,7 @@ float64 total                    # J, the sum of the terms
 float64 excess                   # J, total minus the potential of coasting (< 0: beats coasting)
 float64 grad_norm                # global gradient norm before clipping (0 during warm-up)
 bool warmup                      # still collecting normaliser statistics (no update)
+int32 skipped_updates            # optimiser steps of this iteration skipped for a non-finite
+                                 # gradient (the parameters kept)
 float64 iterations_per_second    # over the last log window
 float64 seconds                  # wall time of this iteration

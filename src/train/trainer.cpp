@@ -30,14 +30,14 @@ constexpr const char* kOptimizerTensor = "trainer.optimizer";
 
 const char* kCsvHeader =
     "iteration,rollout_steps,learning_rate,collision_weight,total,stretch,bend,gravity,inertia,"
-    "collision,friction,excess,grad_norm,seconds,warmup,lead_steps";
+    "collision,friction,excess,grad_norm,seconds,warmup,lead_steps,skipped_updates";
 
 std::string csv_row(const LossRow& r) {
   std::string s = fmt::format("{},{},{:.6g},{:.6g},{:.10g}", r.iteration, r.rollout_steps,
                               r.learning_rate, r.collision_weight, r.total);
   for (double t : r.terms) s += fmt::format(",{:.10g}", t);
-  s += fmt::format(",{:.10g},{:.6g},{:.6g},{},{}", r.excess, r.grad_norm, r.seconds,
-                   r.warmup ? 1 : 0, r.lead_steps);
+  s += fmt::format(",{:.10g},{:.6g},{:.6g},{},{},{}", r.excess, r.grad_norm, r.seconds,
+                   r.warmup ? 1 : 0, r.lead_steps, r.skipped_updates);
   return s;
 }
 
@@ -52,7 +52,8 @@ std::vector<LossRow> read_csv(const fs::path& path, std::int64_t before) {
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v.size() != 15 && v.size() != 16) continue;  // 15: logs from before lead_steps
+    // 15 cells: logs from before lead_steps; 16: from before skipped_updates.
+    if (v.size() < 15 || v.size() > 17) continue;
     LossRow r;
     r.iteration = static_cast<std::int64_t>(v[0]);
     if (r.iteration >= before) break;
@@ -66,6 +67,7 @@ std::vector<LossRow> read_csv(const fs::path& path, std::int64_t before) {
     r.seconds = v[13];
     r.warmup = v[14] != 0;
     r.lead_steps = v.size() > 15 ? static_cast<int>(v[15]) : 0;
+    r.skipped_updates = v.size() > 16 ? static_cast<int>(v[16]) : 0;
     rows.push_back(r);
   }
   return rows;
@@ -631,6 +633,7 @@ struct Trainer::Impl {
     while (iteration < target) {
       const LossRow row = iterate();
       result.rows.push_back(row);
+      result.skipped_updates += row.skipped_updates;
       ++window_iterations;
       bool stop = options.stop_requested && options.stop_requested();
       if (world_size > 1) {
@@ -650,13 +653,16 @@ struct Trainer::Impl {
         log(fmt::format(
             "it {}/{} {:.3f} it/s ETA {} | rollout {}{} lr {:.2e} w_coll {:.2e} |g| {:.3g}{} | "
             "excess {:+.4e} J | stretch {:.4e} bend {:.4e} gravity {:+.4e} inertia {:.4e} "
-            "collision {:.4e} friction {:.4e}",
+            "collision {:.4e} friction {:.4e}{}",
             iteration, target, rate, duration(rate > 0 ? (target - iteration) / rate : -1),
             row.rollout_steps,
             row.lead_steps > 0 ? fmt::format(" after {} network steps", row.lead_steps) : "",
             row.learning_rate, row.collision_weight, row.grad_norm, row.warmup ? " (warm-up)" : "",
             row.excess, row.terms[0], row.terms[1], row.terms[2], row.terms[3], row.terms[4],
-            row.terms[5]));
+            row.terms[5],
+            result.skipped_updates > 0
+                ? fmt::format(" | {} updates skipped (non-finite gradient)", result.skipped_updates)
+                : std::string()));
         write_csv();
       }
       if (iteration % config.checkpoint_every == 0 && !last) {
@@ -679,9 +685,10 @@ struct Trainer::Impl {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.iterations_per_second =
         result.seconds > 0 ? (result.end_iteration - result.start_iteration) / result.seconds : 0;
-    log(fmt::format("done: {} iterations in {} ({:.3f} it/s); model {}",
+    log(fmt::format("done: {} iterations in {} ({:.3f} it/s), {} updates skipped; model {}",
                     result.end_iteration - result.start_iteration, duration(result.seconds),
-                    result.iterations_per_second, (out_dir / kModel).string()));
+                    result.iterations_per_second, result.skipped_updates,
+                    (out_dir / kModel).string()));
     return result;
   }
 

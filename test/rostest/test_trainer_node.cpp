@@ -54,6 +54,7 @@ TEST(TrainerNode, PublishesProgressAndWritesTheModel) {
     if (!p.warmup) {
       EXPECT_GT(p.grad_norm, 0);
     }
+    EXPECT_EQ(p.skipped_updates, 0) << "every gradient of the tiny run is finite";
   }
 
   // The model is written after the last iteration's report.

@@ -2,6 +2,7 @@
 // (loss falls, checkpoint and resume reproduce an uninterrupted run, outputs) and the PNG writer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -421,14 +422,34 @@ TEST(Trainer, NetworkStartsAreLoggedAndResumeExactly) {
   std::ifstream csv(a.file("log.csv"));
   std::string header;
   std::getline(csv, header);
-  EXPECT_NE(header.find(",lead_steps"), std::string::npos) << header;
+  EXPECT_NE(header.find(",lead_steps,skipped_updates"), std::string::npos) << header;
+  EXPECT_EQ(ra.skipped_updates, 0);
   TrainOptions ob;
   ob.output_dir = b.path().string();
   ob.iterations = 5;
   Trainer(c, ob).run();
+  // The resumed run reads a log written before the skipped_updates column (16 cells a row).
+  {
+    std::ifstream in(b.file("log.csv"));
+    std::string old_log;
+    for (std::string line; std::getline(in, line);) {
+      old_log += line.substr(0, line.rfind(',')) + "\n";
+    }
+    in.close();
+    std::ofstream(b.file("log.csv")) << old_log;
+  }
   ob.iterations = 7;
   const TrainResult rb = Trainer(c, ob).run();
   ASSERT_EQ(rb.rows.size(), 2u);  // this run's: iterations 5 and 6
+  std::ifstream csv_b(b.file("log.csv"));
+  int lines = 0;
+  for (std::string line; std::getline(csv_b, line); ++lines) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 16) << line;
+    if (lines > 0) {
+      EXPECT_EQ(line.substr(line.rfind(',')), ",0") << line;
+    }
+  }
+  EXPECT_EQ(lines, 8);  // the header and all 7 iterations, the first 5 kept from the old log
   for (size_t i = 0; i < rb.rows.size(); ++i) {
     EXPECT_EQ(rb.rows[i].lead_steps, ra.rows[5 + i].lead_steps) << i;
   }

@@ -77,6 +77,8 @@ struct TrainResult {
   std::int64_t start_iteration = 0, end_iteration = 0;
   double seconds = 0;
   double iterations_per_second = 0;
+  /// Optimiser steps of this run skipped for a non-finite gradient (sum of the rows').
+  int skipped_updates = 0;
   std::vector<LossRow> rows;  ///< the rows of this run
 };
 

@@ -140,6 +140,7 @@ TrainerNode::TrainerNode(ros::NodeHandle nh, ros::NodeHandle pnh) : impl_(new Im
     msg.excess = row.excess;
     msg.grad_norm = row.grad_norm;
     msg.warmup = row.warmup;
+    msg.skipped_updates = row.skipped_updates;
     msg.iterations_per_second = rate;
     msg.seconds = row.seconds;
     s.progress.publish(msg);
