@@ -234,9 +234,10 @@ CaseResult compare_case(const SceneModel& model, int garment, const std::vector<
         SceneState state;
         roll_out(net, rn, nullptr, state);
         rn.note = fmt::format(
-            "hood_cloth network {} on the InferenceEngine ({} thread(s)), {} Newton "
+            "hood_cloth network {} on the InferenceEngine ({} thread(s)), {}{} Newton "
             "iteration(s) from its step, fallback guard {}: {} of {} steps replaced by Newton's",
             net.config.network.weights, net.config.network.threads,
+            net.config.network.line_search ? "line-searched, " : "",
             net.config.network.refine_iterations, net.config.fallback.enabled ? "on" : "off",
             state.fallback_steps[g], n);
         say(fmt::format("{}: {}: {}", c.garment, rn.method, rn.note));
@@ -443,7 +444,7 @@ std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entr
 
 std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
     const SceneConfig& config, const std::vector<NetworkWeights>& weights,
-    const std::vector<int>& refine_iterations, const std::string& base_dir) {
+    const std::vector<int>& refine_iterations, const std::string& base_dir, bool line_search) {
   std::vector<int> refine{0};
   for (int k : refine_iterations) {
     if (k < 1 || k > 100) {
@@ -458,6 +459,14 @@ std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
       override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
       net.network.refine_iterations = k;
       out.emplace_back(k == 0 ? w.label : fmt::format("{}+newton{}", w.label, k), std::move(net));
+    }
+  }
+  if (line_search) {
+    for (const NetworkWeights& w : weights) {
+      SceneConfig net = config;
+      override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
+      net.network.line_search = true;
+      out.emplace_back(w.label + "+ls", std::move(net));
     }
   }
   return out;
@@ -488,7 +497,7 @@ int run_peers_command(const PeersCommandOptions& options) {
         options.methods.end()) {
       for (const auto& [label, net] :
            network_run_scenes(config, weights, options.refine_iterations,
-                              std::filesystem::current_path().string())) {
+                              std::filesystem::current_path().string(), options.line_search)) {
         networks.push_back(std::make_unique<SceneModel>(SceneModel::build(net)));
         co.networks.push_back({label, networks.back().get()});
       }

@@ -2,7 +2,7 @@
 // and Newton stopped after K iterations against the converged Newton rollout on the project's
 // scenes (issue 7). Prints a table; writes OUTPUT.{json,csv,txt,png} (png: error against time).
 //   hood_peers [CASE...] [--frames 90] [--methods newton,newton1,...,network,bullet,mujoco]
-//              [--weights A,B] [--refine-iterations 1,3] [-o PREFIX]
+//              [--weights A,B] [--refine-iterations 1,3] [--line-search] [-o PREFIX]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default
 // scenes and the evaluation's held-out garment (the cape) on its first held-out motion.
 #include <CLI/CLI.hpp>
@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--refine-iterations", o.refine_iterations,
                  "also run each model with K Newton iterations from its step (network+newtonK)")
       ->delimiter(',');
+  app.add_flag("--line-search", o.line_search,
+               "also run each model with its step line-searched on the potential (network+ls)");
   app.add_option("-o,--output", o.output, "write OUTPUT.json, .csv, .txt and .png");
   app.add_option("--machine", o.machine, "the machine, recorded in the outputs");
   app.add_option("--bullet-substeps", o.bullet_substeps, "Bullet steps per frame")

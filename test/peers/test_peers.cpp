@@ -368,6 +368,27 @@ TEST(Peers, SeveralNetworkModelsRunInOneComparison) {
     EXPECT_EQ(sc.methods[1].method, "network");
     EXPECT_EQ(sc.methods[2].method, "network+newton2");
   }
+  // --line-search: one more run of each model, line-searched, after the refined ones.
+  const auto searched = network_run_scenes(config, w, {3}, HOOD_SOURCE_DIR, true);
+  ASSERT_EQ(searched.size(), 6u);
+  EXPECT_EQ(searched[4].first, "default+ls");
+  EXPECT_EQ(searched[5].first, "tiny+ls");
+  for (size_t i = 0; i < searched.size(); ++i) {
+    EXPECT_EQ(searched[i].second.network.line_search, i >= 4) << searched[i].first;
+    EXPECT_EQ(searched[i].second.network.refine_iterations, i == 2 || i == 3 ? 3 : 0)
+        << searched[i].first;
+  }
+  {
+    CompareOptions lo = o;
+    lo.networks.clear();
+    lo.frames = 1;
+    const SceneModel ls_model = SceneModel::build(searched[4].second);
+    lo.networks.push_back({searched[4].first, &ls_model});
+    const CaseResult lc = compare_case(model, 0, std::vector<BodyFrame>(2, rest_frame(model)), lo);
+    ASSERT_EQ(lc.methods.size(), 2u);
+    EXPECT_EQ(lc.methods[1].method, "network:default+ls");
+    EXPECT_NE(lc.methods[1].note.find("line-searched"), std::string::npos) << lc.methods[1].note;
+  }
   EXPECT_THROW(network_run_scenes(config, one, {0}, HOOD_SOURCE_DIR), Error);
   EXPECT_THROW(network_run_scenes(config, one, {101}, HOOD_SOURCE_DIR), Error);
   // The table's columns stay aligned past the longest method name: the second column (ms per

@@ -108,6 +108,9 @@ struct PeersCommandOptions {
   /// solver.refine_iterations = K (K Newton iterations from the network's step), labelled
   /// "LABEL+newtonK". Each in [1, 100].
   std::vector<int> refine_iterations;
+  /// Also run each model with the scene key solver.line_search (its step line-searched on the
+  /// potential from coasting), labelled "LABEL+ls".
+  bool line_search = false;
   std::string output;   ///< prefix: writes OUTPUT.json, .csv, .txt and .png (the plot) ("" = none)
   std::string command;  ///< recorded in the JSON
   std::string machine;  ///< recorded in the JSON
@@ -132,12 +135,14 @@ std::vector<NetworkWeights> network_weights(const std::vector<std::string>& entr
 
 /// The scene of each network run of a comparison: `config` with the network solver on each
 /// model, then on each model with each K of `refine_iterations` (solver.refine_iterations = K),
-/// as (label for NetworkRun, scene). Labels: the model's, and "LABEL+newtonK". Relative model
+/// as (label for NetworkRun, scene), then, when `line_search`, on each model with
+/// solver.line_search. Labels: the model's, "LABEL+newtonK" and "LABEL+ls". Relative model
 /// paths resolve against `base_dir`. Throws Error on a K outside [1, 100], and what
 /// override_solver throws on a bad model path.
 std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
     const SceneConfig& config, const std::vector<NetworkWeights>& weights,
-    const std::vector<int>& refine_iterations, const std::string& base_dir);
+    const std::vector<int>& refine_iterations, const std::string& base_dir,
+    bool line_search = false);
 
 /// Runs the cases, prints the table, writes the files. Returns 0. Throws Error on bad input.
 int run_peers_command(const PeersCommandOptions& options);
