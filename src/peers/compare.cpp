@@ -452,19 +452,23 @@ std::vector<std::pair<std::string, SceneConfig>> network_run_scenes(
     }
     refine.push_back(k);
   }
+  // The scene on model w, before the variant's own keys.
+  const auto on_model = [&](const NetworkWeights& w) {
+    SceneConfig net = config;
+    override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
+    return net;
+  };
   std::vector<std::pair<std::string, SceneConfig>> out;
   for (int k : refine) {
     for (const NetworkWeights& w : weights) {
-      SceneConfig net = config;
-      override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
+      SceneConfig net = on_model(w);
       net.network.refine_iterations = k;
       out.emplace_back(k == 0 ? w.label : fmt::format("{}+newton{}", w.label, k), std::move(net));
     }
   }
   if (line_search) {
     for (const NetworkWeights& w : weights) {
-      SceneConfig net = config;
-      override_solver(net, "network", w.path, base_dir, "hood_peers --weights");
+      SceneConfig net = on_model(w);
       net.network.line_search = true;
       out.emplace_back(w.label + "+ls", std::move(net));
     }
