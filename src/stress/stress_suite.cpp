@@ -122,6 +122,12 @@ int condition_rank(const std::string& condition) {
   return it == order.end() ? static_cast<int>(order.size()) : it->second;
 }
 
+// The solver as results name it: "newton", "network", or "network+ls" for the network with its
+// step line-searched from coasting (scene key solver.line_search).
+std::string solver_label(const SceneConfig& config) {
+  return config.solver == "network" && config.network.line_search ? "network+ls" : config.solver;
+}
+
 // DIR/SCENE_MOTION_CONDITION_SOLVER + extension, with the conditions' '/' and '*' made
 // file-name safe.
 std::string run_file(const std::string& dir, const std::string& scene, const std::string& motion,
@@ -219,7 +225,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
   const int motion_frames = static_cast<int>(std::ceil(loops * duration / motion_step - 1e-9));
   const int settle = options.settle_frames;
   const int total = 2 * settle + motion_frames;
-  const std::string solver = model.config.solver;
+  const std::string solver = solver_label(model.config);
 
   std::vector<Tally> tally(model.garments.size());
   for (size_t g = 0; g < tally.size(); ++g) {
@@ -504,12 +510,12 @@ std::string stress_table(const std::vector<StressResult>& results) {
         fmt::format("{} ({} vertices) on {}", r->garment, r->vertices, r->motion);
     if (head != last) {
       s += fmt::format(
-          "\n{}\n  {:<15} {:<8} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>9} {:>7} {:>5}\n", head,
+          "\n{}\n  {:<15} {:<10} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>9} {:>7} {:>5}\n", head,
           "condition", "solver", "frames", "ms", "NaN", "guard", "strain", "pen mm", "drift mm",
           "recover", "unrec");
       last = head;
     }
-    s += fmt::format("  {:<15} {:<8} {:>7} {:>7} {:>6} {:>6} {:>6}% {:>7} {:>9} {:>7} {:>5}\n",
+    s += fmt::format("  {:<15} {:<10} {:>7} {:>7} {:>6} {:>6} {:>6}% {:>7} {:>9} {:>7} {:>5}\n",
                      r->condition, r->solver, r->motion_frames, fixed(r->median_ms, 1),
                      r->nan_frames, r->guard_frames, compact(100 * r->max_edge_strain),
                      compact(1e3 * r->max_penetration), compact(r->drift_mm),
@@ -585,6 +591,25 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
         cell(pen), cell([](const StressResult* r) { return compact(r->drift_mm); }), cell(recover),
         n->nan_frames, strain(n), pen(n), compact(n->drift_mm), recover(n), fixed(n->median_ms, 0));
   }
+  const std::vector<const StressResult*> searched =
+      sorted([](const StressResult& r) { return r.solver == "network+ls"; });
+  if (searched.empty()) return s;
+  s += "\n| garment | condition | frames | network: guard | strain | pen mm | drift mm "
+       "| network+ls: NaN | guard | strain | pen mm | drift mm | recover | ms/step |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const StressResult* l : searched) {
+    const auto same_frames =
+        by_key.find(run_key(l->scene, l->motion, l->condition, "network", l->requested_frames));
+    const StressResult* net = same_frames == by_key.end() ? nullptr : same_frames->second;
+    const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
+    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                     l->garment, l->condition, l->motion_frames,
+                     cell([](const StressResult* r) { return std::to_string(r->guard_frames); }),
+                     cell(strain), cell(pen),
+                     cell([](const StressResult* r) { return compact(r->drift_mm); }),
+                     l->nan_frames, l->guard_frames, strain(l), pen(l), compact(l->drift_mm),
+                     recover(l), fixed(l->median_ms, 1));
+  }
   return s;
 }
 
@@ -610,8 +635,8 @@ int run_stress_command(const StressCommandOptions& options) {
     }
   }
   for (const std::string& s : options.solvers) {
-    if (s != "network" && s != "newton") {
-      throw Error(fmt::format("hood_stress: unknown solver '{}' (network, newton)", s));
+    if (s != "network" && s != "network+ls" && s != "newton") {
+      throw Error(fmt::format("hood_stress: unknown solver '{}' (network, network+ls, newton)", s));
     }
   }
 
@@ -653,7 +678,8 @@ int run_stress_command(const StressCommandOptions& options) {
     SceneConfig config = SceneConfig::load(scene_path);
     config.solver = "newton";
     const SceneModel newton = SceneModel::build(config);
-    std::unique_ptr<SceneModel> network;
+    // The network's scenes, built when first needed: plain and line-searched.
+    std::map<std::string, std::unique_ptr<SceneModel>> networks;
     SceneMotion motion(newton, motion_bag);
     for (const StressCondition& c : conditions) {
       if (!applies(c, newton)) continue;
@@ -662,12 +688,13 @@ int run_stress_command(const StressCommandOptions& options) {
         if (done.count(run_key(config.name, motion.motion().name, c.name, solver, frames))) {
           continue;
         }
-        if (solver == "network" && !network) {
+        if (solver != "newton" && !networks[solver]) {
           SceneConfig net = config;
           net.network.threads = options.threads;
+          net.network.line_search = solver == "network+ls";
           override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
                           "hood_stress --weights");
-          network = std::make_unique<SceneModel>(SceneModel::build(net));
+          networks[solver] = std::make_unique<SceneModel>(SceneModel::build(net));
         }
         StressOptions suite = options.suite;
         suite.log = &std::cerr;
@@ -679,7 +706,7 @@ int run_stress_command(const StressCommandOptions& options) {
         suite.steps_csv = file(options.steps_csv_dir, ".steps.csv");
         suite.bag = file(options.bag_dir, ".bag");
         const std::vector<StressResult> run =
-            run_stress(solver == "network" ? *network : newton, motion, c, frames, suite);
+            run_stress(solver == "newton" ? newton : *networks[solver], motion, c, frames, suite);
         for (StressResult r : run) {
           r.blas_threads = blas_threads;
           if (!lines_path.empty()) {

@@ -3,7 +3,7 @@
 // teleported body and jerked grippers, with the network and the Newton reference side by side.
 // Prints a table; writes OUTPUT.{jsonl,json,csv,txt}; a restart skips the runs OUTPUT.jsonl holds.
 //   hood_stress [CASE...] [--frames 10000] [--newton-frames 1] [--conditions a,b]
-//               [--solvers network,newton] [-o PREFIX] [--steps-csv DIR] [--bag DIR]
+//               [--solvers network,network+ls,newton] [-o PREFIX] [--steps-csv DIR] [--bag DIR]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default scenes.
 #include <CLI/CLI.hpp>
 
@@ -22,7 +22,10 @@ int main(int argc, char** argv) {
   app.add_option("--newton-frames", o.newton_frames, "motion frames of a Newton run (whole loops)")
       ->capture_default_str();
   app.add_option("--conditions", o.conditions, "conditions to run (default: all)")->delimiter(',');
-  app.add_option("--solvers", o.solvers, "network, newton")->delimiter(',')->capture_default_str();
+  app.add_option("--solvers", o.solvers,
+                 "network, network+ls (line-searched from coasting), newton")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--weights", o.weights, "the network's model (.safetensors)")
       ->capture_default_str();
   app.add_option("--threads", o.threads, "network engine threads (0: every core)")

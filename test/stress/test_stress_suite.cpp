@@ -7,11 +7,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "../common/grid_mesh.h"
@@ -224,6 +226,47 @@ TEST(StressSuite, ABrokenNetworkIsCountedNotHidden) {
     EXPECT_GT(r.seconds, 0) << c.name;
     EXPECT_GT(r.median_ms, 0) << c.name;
   }
+}
+
+// --solvers network,network+ls: the same network alone and with its step line-searched from
+// coasting (the scene key solver.line_search), each under its own label and in the third table.
+TEST(StressSuite, TheLineSearchedNetworkRunsBesideThePlainOne) {
+  const SuiteScene s("network");
+  StressCommandOptions o;
+  o.cases = {s.scene};
+  o.conditions = {"speed_4x"};
+  o.solvers = {"network", "network+ls"};
+  o.frames = 30;
+  o.suite = short_options();
+  o.output = s.dir.file("out/stress");
+  ASSERT_EQ(run_stress_command(o), 0);
+  std::vector<StressResult> results;
+  {
+    std::ifstream lines(o.output + ".jsonl");
+    for (std::string line; std::getline(lines, line);) results.push_back(parse_result_line(line));
+  }
+  ASSERT_EQ(results.size(), 2u);
+  EXPECT_EQ(results[0].solver, "network");
+  EXPECT_EQ(results[1].solver, "network+ls");
+  for (const StressResult& r : results) {
+    EXPECT_EQ(r.steps, results[0].steps) << r.solver;
+    EXPECT_GE(r.guard_frames, r.nan_frames) << r.solver;
+    std::printf("%-10s strain %.1f%%  pen %.2f mm  guard %d  NaN %d  %.2f ms\n", r.solver.c_str(),
+                100 * r.max_edge_strain, 1e3 * r.max_penetration, r.guard_frames, r.nan_frames,
+                r.median_ms);
+  }
+  // The search never leaves a finite coasting start for a non-finite step, nor ends above it.
+  EXPECT_EQ(results[1].nan_frames, 0);
+  std::ifstream md_file(o.output + ".md");
+  const std::string md((std::istreambuf_iterator<char>(md_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(md.find("| network+ls: NaN |"), std::string::npos) << md;
+  EXPECT_NE(md.find(fmt::format("| cloth | speed_4x | {} | {} |", results[1].motion_frames,
+                                results[0].guard_frames)),
+            std::string::npos)
+      << md;
+  // Again: both runs are in the results file, neither runs twice.
+  ASSERT_EQ(run_stress_command(o), 0);
+  EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
 }
 
 TEST(StressSuite, ConditionsThatDoNotApplyAreRefused) {
@@ -443,6 +486,20 @@ TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFram
             std::string::npos)
       << paired;
   EXPECT_EQ(paired.find("| 10080 |"), std::string::npos) << paired;
+  EXPECT_EQ(paired.find("network+ls"), std::string::npos) << paired;  // no third table
+  // A line-searched run: the third table, beside the network's run of its frames.
+  StressResult searched = net;
+  searched.solver = "network+ls";
+  searched.guard_frames = 12;
+  searched.max_edge_strain = 0.5;
+  searched.max_penetration = 0.004;
+  searched.drift_mm = 20.0;
+  searched.median_ms = 3.31;
+  const std::string third = stress_markdown({newton, net, searched});
+  EXPECT_NE(third.find("| skirt | teleport_0.5m | 360 | 9991 | 3042.2% | 50.0 | 1.7e+05 | 0 | 12 | "
+                       "50.0% | 4.0 | 20.0 | 8 (34 of 67 not) | 3.3 |"),
+            std::string::npos)
+      << third;
 }
 
 TEST(StressSuite, TheCommandNamesUnknownConditionsAndSolvers) {

@@ -119,8 +119,9 @@ struct StressResult {
   int substep_steps = -1, pin_lift_steps = -1;
 };
 
-/// Runs every garment of `base` (the scene with its solver: "newton" or "network"; the rest
-/// switch and the network guard are turned off here) under `condition` for
+/// Runs every garment of `base` (the scene with its solver: "newton" or "network", results name
+/// the network with solver.line_search "network+ls"; the rest switch and the network guard are
+/// turned off here) under `condition` for
 /// `motion_frames_min` motion frames or more (whole loops of `motion`, which must be built on a
 /// model with the same body and frames), between two settles. Returns one result per garment.
 /// Throws Error on a condition that does not apply to the scene (teleport without a body, jerk
@@ -142,8 +143,9 @@ StressResult parse_result_line(const std::string& line);
 std::string stress_csv(const std::vector<StressResult>& results);
 /// A plain-text table, the network and Newton side by side per garment and condition.
 std::string stress_table(const std::vector<StressResult>& results);
-/// The README's two Markdown tables: every network run longer than one loop, then each Newton
-/// run beside the network's run of the same frames ("-" where that one has not run).
+/// The README's Markdown tables: every network run longer than one loop, then each Newton run
+/// beside the network's run of the same frames ("-" where that one has not run), then (when there
+/// are any) each line-searched network run ("network+ls") beside the network's of the same frames.
 std::string stress_markdown(const std::vector<StressResult>& results);
 
 /// The hood_stress command.
@@ -151,8 +153,10 @@ struct StressCommandOptions {
   /// Cases: "SCENE.yaml" (its own motion) or "SCENE.yaml:MOTION.bag".
   std::vector<std::string> cases;
   std::vector<std::string> conditions;  ///< names of standard_conditions() ("" / empty: all)
+  /// "network", "network+ls" (the network's step line-searched from coasting, scene key
+  /// solver.line_search) and "newton".
   std::vector<std::string> solvers{"network", "newton"};
-  int frames = 10000;     ///< motion frames of the network runs
+  int frames = 10000;     ///< motion frames of the network runs (line-searched too)
   int newton_frames = 1;  ///< motion frames of the Newton runs (1: one loop of the motion)
   int threads = 1;        ///< the network engine's threads
   std::string weights = "package://hood_cloth/models/default/model.safetensors";
