@@ -375,10 +375,10 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     StressResult r = tally[g].r;
     if (tally[g].pending) ++r.unrecovered_events;
     if (model.body_faces.rows() == 0) r.max_penetration = kNaN;  // no body to be inside
+    r.weight = model.garments[g].cloth.mass.sum() * model.config.physics.gravity;
     if (!tally[g].dead) {
       r.energy_drift = r.energy_end - r.energy_start;
-      const double weight = model.garments[g].cloth.mass.sum() * model.config.physics.gravity;
-      r.drift_mm = weight > 0 ? 1e3 * r.energy_drift / weight : kNaN;
+      r.drift_mm = r.weight > 0 ? 1e3 * r.energy_drift / r.weight : kNaN;
     }
     r.events = std::max(r.events, events);  // a garment that died early still saw them
     r.median_ms = median(ms);
@@ -412,6 +412,7 @@ std::string result_line(const StressResult& r) {
   j["energy_end_j"] = number(r.energy_end);
   j["energy_drift_j"] = number(r.energy_drift);
   j["energy_drift_mm"] = number(r.drift_mm);
+  j["weight_n"] = number(r.weight);
   j["end_speed_m_s"] = number(r.end_speed);
   j["events"] = r.events;
   j["max_recover_frames"] = r.max_recover_frames;
@@ -450,6 +451,13 @@ StressResult parse_result_line(const std::string& line) {
     r.energy_end = number_of(j, "energy_end_j");
     r.energy_drift = number_of(j, "energy_drift_j");
     r.drift_mm = number_of(j, "energy_drift_mm");
+    // Lines written before the weight was recorded: the one their drift in J and in mm implies.
+    if (j.contains("weight_n")) {
+      r.weight = number_of(j, "weight_n");
+    } else {
+      r.weight =
+          std::isfinite(r.drift_mm) && r.drift_mm != 0 ? 1e3 * r.energy_drift / r.drift_mm : kNaN;
+    }
     r.end_speed = j.contains("end_speed_m_s") ? number_of(j, "end_speed_m_s") : kNaN;
     r.events = j.at("events").get<int>();
     r.max_recover_frames = j.at("max_recover_frames").get<int>();
@@ -480,16 +488,16 @@ std::string stress_csv(const std::vector<StressResult>& results) {
       "scene,motion,garment,vertices,condition,solver,dt,speed,motion_frames,steps,nan_frames,"
       "first_nan_frame,guard_frames,max_edge_strain,max_edge_stretch,max_penetration_mm,"
       "energy_start_j,energy_end_j,energy_drift_j,energy_drift_mm,end_speed_m_s,events,"
-      "max_recover_frames,unrecovered_events,median_ms,seconds\n";
+      "max_recover_frames,unrecovered_events,median_ms,seconds,weight_n\n";
   const auto g = [](double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; };
   for (const StressResult& r : results) {
     s += fmt::format(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.scene,
-        r.motion, r.garment, r.vertices, r.condition, r.solver, g(r.dt), g(r.speed),
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        r.scene, r.motion, r.garment, r.vertices, r.condition, r.solver, g(r.dt), g(r.speed),
         r.motion_frames, r.steps, r.nan_frames, r.first_nan_frame, r.guard_frames,
         g(r.max_edge_strain), g(r.max_edge_stretch), g(1e3 * r.max_penetration), g(r.energy_start),
         g(r.energy_end), g(r.energy_drift), g(r.drift_mm), g(r.end_speed), r.events,
-        r.max_recover_frames, r.unrecovered_events, g(r.median_ms), g(r.seconds));
+        r.max_recover_frames, r.unrecovered_events, g(r.median_ms), g(r.seconds), g(r.weight));
   }
   return s;
 }
@@ -563,14 +571,37 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
                        r->events);
   };
 
+  // Newton's first settle under each condition: the garment's rest state there (it is the same
+  // in Newton's runs of any length).
+  std::map<std::string, double> rest_energy;
+  for (const StressResult& r : results) {
+    if (r.solver == "newton" && std::isfinite(r.energy_start)) {
+      rest_energy.emplace(run_key(r.scene, r.motion, r.condition, "", 0), r.energy_start);
+    }
+  }
+  // An energy of `r` above that rest state, as mm of the garment's rise; "-" when unknown.
+  const auto over_rest = [&](const StressResult* r, double energy) {
+    const auto rest = rest_energy.find(run_key(r->scene, r->motion, r->condition, "", 0));
+    if (rest == rest_energy.end() || !(r->weight > 0) || !std::isfinite(energy)) {
+      return std::string("-");
+    }
+    return compact(1e3 * (energy - rest->second) / r->weight);
+  };
+  // After the first settle and after the last one.
+  const auto settle_end = [&](const StressResult* r) {
+    return over_rest(r, r->energy_start) + " / " + over_rest(r, r->energy_end);
+  };
+
   std::string s =
-      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm | recover |\n"
-      "|---|---|---|---|---|---|---|---|---|\n";
+      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm | end over rest "
+      "mm "
+      "| recover |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StressResult* r : sorted(
            [](const StressResult& r) { return r.solver == "network" && r.requested_frames > 1; })) {
-    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r->garment, r->condition,
-                     r->motion_frames, r->nan_frames, r->guard_frames, strain(r), pen(r),
-                     compact(r->drift_mm), recover(r));
+    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r->garment,
+                     r->condition, r->motion_frames, r->nan_frames, r->guard_frames, strain(r),
+                     pen(r), compact(r->drift_mm), over_rest(r, r->energy_end), recover(r));
   }
   s += "\n| garment | condition | frames | network: guard | strain | pen mm | drift mm | recover "
        "| Newton: NaN | strain | pen mm | drift mm | recover | Newton ms/step |\n"
@@ -594,8 +625,8 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
   const std::vector<const StressResult*> searched =
       sorted([](const StressResult& r) { return r.solver == "network+ls"; });
   if (searched.empty()) return s;
-  s += "\n| garment | condition | frames | network: guard | strain | pen mm | drift mm "
-       "| network+ls: NaN | guard | strain | pen mm | drift mm | recover | ms/step |\n"
+  s += "\n| garment | condition | frames | network: guard | strain | pen mm | over rest mm "
+       "| network+ls: NaN | guard | strain | pen mm | over rest mm | recover | ms/step |\n"
        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StressResult* l : searched) {
     const auto same_frames =
@@ -605,10 +636,8 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
     s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                      l->garment, l->condition, l->motion_frames,
                      cell([](const StressResult* r) { return std::to_string(r->guard_frames); }),
-                     cell(strain), cell(pen),
-                     cell([](const StressResult* r) { return compact(r->drift_mm); }),
-                     l->nan_frames, l->guard_frames, strain(l), pen(l), compact(l->drift_mm),
-                     recover(l), fixed(l->median_ms, 1));
+                     cell(strain), cell(pen), cell(settle_end), l->nan_frames, l->guard_frames,
+                     strain(l), pen(l), settle_end(l), recover(l), fixed(l->median_ms, 1));
   }
   return s;
 }

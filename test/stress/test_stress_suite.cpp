@@ -323,6 +323,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.max_strain_step = 77;
   r.substep_steps = 5;
   r.pin_lift_steps = 0;
+  r.weight = 0.98;
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
   EXPECT_TRUE(std::isnan(back.energy_drift));
@@ -331,6 +332,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   EXPECT_EQ(back.max_strain_step, 77);
   EXPECT_EQ(back.substep_steps, 5);
   EXPECT_EQ(back.pin_lift_steps, 0);
+  EXPECT_DOUBLE_EQ(back.weight, 0.98);
   // A results file written before end_speed and the BLAS threads were recorded still resumes,
   // with NaN and -1 (unknown) there.
   nlohmann::json old_line = nlohmann::json::parse(result_line(r));
@@ -338,10 +340,17 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   old_line.erase("blas_threads");
   old_line.erase("max_strain_step");
   old_line.erase("substep_steps");
+  old_line.erase("weight_n");
   EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
   EXPECT_EQ(parse_result_line(old_line.dump()).blas_threads, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).max_strain_step, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).substep_steps, -1);
+  // Its weight from its drift in J and in mm, when there is one.
+  old_line["energy_drift_j"] = 0.049;
+  old_line["energy_drift_mm"] = 50.0;
+  EXPECT_NEAR(parse_result_line(old_line.dump()).weight, 0.98, 1e-12);
+  old_line["energy_drift_mm"] = nullptr;
+  EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).weight));
   EXPECT_EQ(back.first_nan_frame, 10184);
   EXPECT_THROW(parse_result_line("{\"scene\": 1}"), Error);
   EXPECT_THROW(parse_result_line("not json"), Error);
@@ -448,7 +457,12 @@ TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFram
   net.events = 67;
   net.max_recover_frames = 8;
   net.unrecovered_events = 34;
+  net.energy_start = 1.5;  // J, with a 1 N garment: 500 mm and 1 m over Newton's rest
+  net.energy_end = 2.0;
+  net.weight = 1.0;
   StressResult newton = net;
+  newton.energy_start = 1.0;  // the rest state of the condition
+  newton.energy_end = 0.9997;
   newton.solver = "newton";
   newton.requested_frames = 1;
   newton.motion_frames = 360;
@@ -467,7 +481,7 @@ TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFram
   // Newton's runs in the suite's order of conditions, whatever the order of the results.
   const std::string md = stress_markdown({towel, newton, net});
   EXPECT_NE(md.find("| skirt | teleport_0.5m | 10080 | 0 | 9991 | 3042.2% | 50.0 | 1.7e+05 | "
-                    "8 (34 of 67 not) |"),
+                    "1000.0 | 8 (34 of 67 not) |"),
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| skirt | teleport_0.5m | 360 | - | - | - | - | - | 0 | 9.5% | 0.0 | -0.3 | "
@@ -495,11 +509,16 @@ TEST(StressSuite, TheMarkdownTablesPairEachNewtonRunWithTheNetworksOnTheSameFram
   searched.max_penetration = 0.004;
   searched.drift_mm = 20.0;
   searched.median_ms = 3.31;
+  searched.energy_start = 1.01;
+  searched.energy_end = 1.2;
   const std::string third = stress_markdown({newton, net, searched});
-  EXPECT_NE(third.find("| skirt | teleport_0.5m | 360 | 9991 | 3042.2% | 50.0 | 1.7e+05 | 0 | 12 | "
-                       "50.0% | 4.0 | 20.0 | 8 (34 of 67 not) | 3.3 |"),
+  EXPECT_NE(third.find("| skirt | teleport_0.5m | 360 | 9991 | 3042.2% | 50.0 | 500.0 / 1000.0 | 0 "
+                       "| 12 | 50.0% | 4.0 | 10.0 / 200.0 | 8 (34 of 67 not) | 3.3 |"),
             std::string::npos)
       << third;
+  // With no Newton run of the condition there is no rest state to measure from.
+  EXPECT_NE(stress_markdown({net, searched}).find("| - / - | 0 | 12 | 50.0% | 4.0 | - / - |"),
+            std::string::npos);
 }
 
 TEST(StressSuite, TheCommandNamesUnknownConditionsAndSolvers) {

@@ -98,6 +98,9 @@ struct StressResult {
   /// after the last one, both with the body at rest; drift = end - start (J) and as the rise of
   /// the garment's centre of mass that much energy would give (mm). NaN when not finite.
   double energy_start = 0, energy_end = 0, energy_drift = 0, drift_mm = 0;
+  /// The garment's weight (N: its mass times gravity), which turns those energies into mm of
+  /// rise. NaN when unknown (a results line written before it was recorded, with no drift).
+  double weight = 0;
   /// Fastest garment vertex in the last step (m/s): whether the last settle came to rest, so
   /// that a drift is a rest state's energy, not a swing's. NaN when not finite (or read from a
   /// results file written before it was recorded).
@@ -146,6 +149,9 @@ std::string stress_table(const std::vector<StressResult>& results);
 /// The README's Markdown tables: every network run longer than one loop, then each Newton run
 /// beside the network's run of the same frames ("-" where that one has not run), then (when there
 /// are any) each line-searched network run ("network+ls") beside the network's of the same frames.
+/// "over rest mm": the energy after the first settle and after the last one (the first table: the
+/// last one only) above Newton's after its first settle under the same condition (the garment's
+/// rest state), as mm of the garment's rise; "-" without a Newton run of that condition.
 std::string stress_markdown(const std::vector<StressResult>& results);
 
 /// The hood_stress command.
