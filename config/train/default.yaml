@@ -103,6 +103,9 @@ training:
   # counts as hood_eval's r - 1 and a garment near rest as much as a stretched one.
   loss_scale: energy
   loss_gap_floor: 1.0e-6
+  # newton_gap only: J, the largest gap divided by (0: none); steps with more at stake (a body
+  # pushing into the garment) then weigh in proportion to their gap, as under energy.
+  loss_gap_ceiling: 0
   threads: 0                    # 0: every core
   checkpoint_every: 200
   log_every: 10

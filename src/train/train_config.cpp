@@ -197,6 +197,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   opt.get("grad_clip", &c.grad_clip);
   opt.get("loss_scale", &c.loss_scale);
   opt.get("loss_gap_floor", &c.loss_gap_floor);
+  opt.get("loss_gap_ceiling", &c.loss_gap_ceiling);
   opt.get("threads", &c.threads);
   opt.get("checkpoint_every", &c.checkpoint_every);
   opt.get("log_every", &c.log_every);
@@ -290,6 +291,12 @@ void TrainConfig::validate() const {
           fmt::format("training.loss_scale must be energy or newton_gap, got '{}'", loss_scale));
   require(std::isfinite(loss_gap_floor) && loss_gap_floor > 0, f,
           fmt::format("training.loss_gap_floor must be > 0 J, got {}", loss_gap_floor));
+  require(loss_gap_ceiling == 0 ||
+              (std::isfinite(loss_gap_ceiling) && loss_gap_ceiling >= loss_gap_floor),
+          f,
+          fmt::format("training.loss_gap_ceiling must be 0 (none) or at least loss_gap_floor "
+                      "({} J), got {}",
+                      loss_gap_floor, loss_gap_ceiling));
   require(threads >= 0, f, fmt::format("training.threads must be >= 0, got {}", threads));
   require(checkpoint_every >= 1 && log_every >= 1 && plot_every >= 1, f,
           "training.checkpoint_every, log_every and plot_every must be >= 1");
@@ -381,6 +388,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "grad_clip" << YAML::Value << grad_clip;
   out << YAML::Key << "loss_scale" << YAML::Value << loss_scale;
   out << YAML::Key << "loss_gap_floor" << YAML::Value << loss_gap_floor;
+  out << YAML::Key << "loss_gap_ceiling" << YAML::Value << loss_gap_ceiling;
   out << YAML::Key << "threads" << YAML::Value << threads;
   out << YAML::Key << "checkpoint_every" << YAML::Value << checkpoint_every;
   out << YAML::Key << "log_every" << YAML::Value << log_every;

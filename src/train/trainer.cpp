@@ -373,12 +373,14 @@ struct Trainer::Impl {
 
   // The divisor of a sequence's step loss (training.loss_scale): 1, or the energy one Newton
   // iteration from the coasting step `coast` (energy `coast_energy`, J) gains,
-  // E(coast) - E(x_1) (J, at least loss_gap_floor).
+  // E(coast) - E(x_1) (J, at least loss_gap_floor, at most loss_gap_ceiling when that is set).
   double loss_divisor(const Sequence& s, Points coast, double coast_energy) {
     if (config.loss_scale != "newton_gap") return 1.0;
     gap_solver.solve(s.potential(), s.step_inputs(), coast);
     const double gap = coast_energy - s.potential().value(coast);
-    return std::isfinite(gap) ? std::max(gap, config.loss_gap_floor) : config.loss_gap_floor;
+    const double divisor =
+        std::isfinite(gap) ? std::max(gap, config.loss_gap_floor) : config.loss_gap_floor;
+    return config.loss_gap_ceiling > 0 ? std::min(divisor, config.loss_gap_ceiling) : divisor;
   }
 
   // A sequence from a frame of a relaxed trajectory, following the motion from there.

@@ -110,6 +110,9 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("data: {network_start_max_steps: 0}", "network_start_max_steps must be in [1, 1000]");
   expect("training: {loss_scale: gap}", "loss_scale must be energy or newton_gap, got 'gap'");
   expect("training: {loss_gap_floor: 0}", "loss_gap_floor must be > 0 J");
+  expect("training: {loss_gap_floor: 0.01, loss_gap_ceiling: 0.001}",
+         "loss_gap_ceiling must be 0 (none) or at least loss_gap_floor (0.01 J), got 0.001");
+  expect("training: {loss_gap_ceiling: -1}", "loss_gap_ceiling must be 0 (none)");
   EXPECT_THROW(TrainConfig::load("/nonexistent/train.yaml"), TrainError);
 }
 
@@ -351,6 +354,31 @@ TEST(Sequence, StartStateCanBeReplacedBeforeTheFirstStepOnly) {
   Points nan = x_curr;
   nan(0, 0) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(fresh.set_start_state(x_prev, nan), TrainError);
+}
+
+// training.loss_gap_ceiling caps the Newton-gap divisor: above every gap it changes nothing (the
+// same weights to the bit), at the floor it changes the training.
+TEST(Trainer, TheGapCeilingCapsTheDivisor) {
+  TrainConfig c = tiny_config();
+  c.loss_scale = "newton_gap";
+  c.batch_size = 1;
+  const auto train = [&](double ceiling) {
+    c.loss_gap_ceiling = ceiling;
+    testing::TempDir dir;
+    TrainOptions o;
+    o.output_dir = dir.path().string();
+    o.iterations = c.warmup_iterations + 4;
+    const TrainResult r = Trainer(c, o).run();
+    for (const LossRow& row : r.rows) EXPECT_TRUE(std::isfinite(row.total)) << ceiling;
+    return load_model(dir.file("model.safetensors"));
+  };
+  const ModelData none = train(0), above = train(1e9), floor = train(c.loss_gap_floor);
+  int differ = 0;
+  for (const auto& [name, t] : none.parameters) {
+    EXPECT_EQ(t.bytes, above.parameters.at(name).bytes) << name;
+    differ += t.bytes != floor.parameters.at(name).bytes;
+  }
+  EXPECT_GT(differ, 0);
 }
 
 // Relaxed starts (Newton rollouts built at start-up) and the loss scaled by each step's Newton

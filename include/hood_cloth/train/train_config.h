@@ -135,6 +135,11 @@ struct TrainConfig {
   /// much as a stretched one. Costs one sparse Cholesky per sequence and step.
   std::string loss_scale = "energy";
   double loss_gap_floor = 1e-6;  ///< J, the smallest gap divided by ("newton_gap")
+  /// J, the largest gap divided by ("newton_gap"; 0: none): a step with more at stake than this
+  /// (a body pushing into the garment, whose cubic penalty fills the gap) then weighs in
+  /// proportion to its gap, as under "energy", rather than as its r alone, which halves a
+  /// penetration's depth for an r of 0.1.
+  double loss_gap_ceiling = 0;
   RolloutSchedule rollout;
   CollisionRamp collision;
   int threads = 0;  ///< torch threads; 0: every core
