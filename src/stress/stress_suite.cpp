@@ -593,9 +593,8 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
   };
 
   std::string s =
-      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm | end over rest "
-      "mm "
-      "| recover |\n"
+      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm "
+      "| end over rest mm | recover |\n"
       "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StressResult* r : sorted(
            [](const StressResult& r) { return r.solver == "network" && r.requested_frames > 1; })) {
@@ -610,10 +609,14 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
   for (const StressResult& r : results) {
     by_key[run_key(r.scene, r.motion, r.condition, r.solver, r.requested_frames)] = &r;
   }
+  // The plain network's run on the same frames as `r`; nullptr when there is none.
+  const auto network_beside = [&](const StressResult* r) -> const StressResult* {
+    const auto it =
+        by_key.find(run_key(r->scene, r->motion, r->condition, "network", r->requested_frames));
+    return it == by_key.end() ? nullptr : it->second;
+  };
   for (const StressResult* n : sorted([](const StressResult& r) { return r.solver == "newton"; })) {
-    const auto same_frames =
-        by_key.find(run_key(n->scene, n->motion, n->condition, "network", n->requested_frames));
-    const StressResult* net = same_frames == by_key.end() ? nullptr : same_frames->second;
+    const StressResult* net = network_beside(n);
     const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
     s += fmt::format(
         "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", n->garment,
@@ -629,9 +632,7 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
        "| network+ls: NaN | guard | strain | pen mm | over rest mm | recover | ms/step |\n"
        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StressResult* l : searched) {
-    const auto same_frames =
-        by_key.find(run_key(l->scene, l->motion, l->condition, "network", l->requested_frames));
-    const StressResult* net = same_frames == by_key.end() ? nullptr : same_frames->second;
+    const StressResult* net = network_beside(l);
     const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
     s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                      l->garment, l->condition, l->motion_frames,
