@@ -33,6 +33,12 @@ solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # (add line_search: true to move the network's step along the segment from coasting to the
 # lowest incremental potential of a few trials, one gradient and 2 - 5 energy values, before any
 # refinement: the step then never ends above both coasting and the network's own step)
+# (add lift_out_of_body: true to move each free vertex the network's step leaves inside the body
+# out along its nearest face's normal to physics collision_eps outside it, after the line search
+# and before any refinement: an inelastic contact response, one nearest-face query per vertex;
+# and strain_limit: 0.2 to shorten every edge stretched past 20% before the lift, up to
+# strain_limit_iterations: 50 sweeps: together they keep the shipped model within the fallback
+# guard's bounds in 29 of the stress suite's 40 conditions instead of 13; README, stress suite)
 # Optional, defaults shown (sim/scene_config.h): the rest switch (both solvers) holds a still
 # garment with no solver run until its pins or the body near it move; the fallback guard
 # (network solver) replaces a network step that is not finite, overstretched or deep in the

@@ -47,6 +47,7 @@ struct GarmentStats {
   long energy_steps = 0;                        // those steps (solver.report_energy)
   long refresh_steps = 0, contacts_added = 0;   // Newton's contact refresh (contact_rounds)
   long pin_lift_steps = 0;                      // steps with a pin target lifted out of the body
+  long free_lift_steps = 0;                     // network steps with free vertices lifted out
   long substep_steps = 0, max_substeps = 1;     // Newton steps solved in substeps
   double max_pin_lift = 0;                      // m
   void add(const GarmentStepReport& r) {
@@ -63,6 +64,7 @@ struct GarmentStats {
     refresh_steps += r.newton.contact_rounds > 0 ? 1 : 0;
     contacts_added += r.newton.contacts_added;
     pin_lift_steps += r.pins_lifted > 0 ? 1 : 0;
+    free_lift_steps += r.free_lifted > 0 ? 1 : 0;
     substep_steps += r.substeps > 1 ? 1 : 0;
     max_substeps = std::max<long>(max_substeps, r.substeps);
     max_pin_lift = std::max(max_pin_lift, r.max_pin_lift);
@@ -170,11 +172,13 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   if (network) {
     summary["refine_iterations"] = refine;
     summary["line_search"] = config.network.line_search;
+    summary["lift_out_of_body"] = config.network.lift_out_of_body;
     fmt::print(
-        "solver network: {} ({} engine thread(s), {} kernels{}{}); ms/step is the batch's "
+        "solver network: {} ({} engine thread(s), {} kernels{}{}{}); ms/step is the batch's "
         "prediction{}{}\n",
         config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
         config.network.line_search ? ", line search from coasting" : "",
+        config.network.lift_out_of_body ? ", free vertices inside the body lifted out" : "",
         refine > 0 ? fmt::format(", {} Newton iteration(s) from its step", refine) : "",
         config.network.line_search ? " and the garment's line search" : "",
         refine > 0 ? " and the garment's refinement" : "");
@@ -213,6 +217,8 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       out["mean_gradient_norm"] = s.energy_steps ? nlohmann::json(s.gradient_norm / s.energy_steps)
                                                  : nlohmann::json();  // report_energy off
       out["fallback_steps"] = s.fallback_steps;  // replaced by Newton (scene key fallback)
+      // Free vertices the step left inside the body, lifted out (solver.lift_out_of_body).
+      out["free_lift_steps"] = s.free_lift_steps;
       if (refine > 0)
         out["mean_newton_iterations"] = mean_iters;  // the refinement's and fallback's
     } else {

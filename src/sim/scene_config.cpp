@@ -285,7 +285,8 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
         s, w,
         {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
          "contact_rounds", "weights", "threads", "report_energy", "precision", "refine_iterations",
-         "refine_contact_rounds", "line_search", "max_substeps", "substep_strain"});
+         "refine_contact_rounds", "line_search", "lift_out_of_body", "strain_limit",
+         "strain_limit_iterations", "max_substeps", "substep_strain"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
@@ -294,6 +295,9 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(s, "refine_iterations", w, cfg.network.refine_iterations);
     read_opt(s, "refine_contact_rounds", w, cfg.network.refine_contact_rounds);
     read_opt(s, "line_search", w, cfg.network.line_search);
+    read_opt(s, "lift_out_of_body", w, cfg.network.lift_out_of_body);
+    read_opt(s, "strain_limit", w, cfg.network.strain_limit);
+    read_opt(s, "strain_limit_iterations", w, cfg.network.strain_limit_iterations);
     read_opt(s, "max_iterations", w, cfg.newton.max_iterations);
     read_opt(s, "relative_tolerance", w, cfg.newton.relative_tolerance);
     read_opt(s, "absolute_tolerance", w, cfg.newton.absolute_tolerance);
@@ -425,6 +429,14 @@ void SceneConfig::validate() const {
   if (network.refine_contact_rounds < 0 || network.refine_contact_rounds > 100) {
     top.sub("solver.refine_contact_rounds")
         .fail(fmt::format("{} is not in [0, 100]", network.refine_contact_rounds));
+  }
+  if (!std::isfinite(network.strain_limit) || network.strain_limit < 0) {
+    top.sub("solver.strain_limit")
+        .fail(fmt::format("{} is not >= 0 (0: off)", network.strain_limit));
+  }
+  if (network.strain_limit_iterations < 1 || network.strain_limit_iterations > 1000) {
+    top.sub("solver.strain_limit_iterations")
+        .fail(fmt::format("{} is not in [1, 1000]", network.strain_limit_iterations));
   }
   if (substeps.max < 1 || substeps.max > 64) {
     top.sub("solver.max_substeps").fail(fmt::format("{} is not in [1, 64]", substeps.max));

@@ -10,6 +10,7 @@
 
 #include "hood_cloth/mesh/mesh.h"
 #include "hood_cloth/model/engine.h"
+#include "hood_cloth/physics/strain_limit.h"
 
 namespace hood_cloth {
 namespace fs = std::filesystem;
@@ -592,9 +593,14 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     r = NewtonReport();
     r.seconds = seconds;
     r.converged = true;
-    state.last_reports[g].energy_reported = prepared_[g] != 0;
-    if (!prepared_[g] || !w.x_next.allFinite()) continue;  // not finite: reported by step()
-    if (model_.config.network.line_search) {
+    GarmentStepReport& report = state.last_reports[g];
+    report.energy_reported = prepared_[g] != 0;
+    report.free_lifted = 0;
+    report.max_free_lift = 0;
+    report.strain_limited_edges = 0;
+    report.stretch_before_limit = 0;
+    if (!w.x_next.allFinite()) continue;  // reported by step()
+    if (prepared_[g] && model_.config.network.line_search) {
       const auto search_start = std::chrono::steady_clock::now();
       w.coasting = 2.0 * state.x_curr[g] - state.x_prev[g];
       w.potential->apply_pins(w.coasting);
@@ -602,6 +608,12 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
       r.seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - search_start).count();
     }
+    const auto corrections_start = std::chrono::steady_clock::now();
+    correct_network_step(model_.garments[g].cloth, model_.config.network, model_.config.physics,
+                         has_body ? &bvh_next_ : nullptr, w.x_next, &report);
+    r.seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - corrections_start).count();
+    if (!prepared_[g]) continue;
     if (model_.config.network.refine_iterations > 0) {
       const double before_refine = r.seconds;  // the prediction's and the search's
       r = solve_with_contact_refresh(w.refine, *w.potential, w.inputs,
@@ -722,6 +734,54 @@ double lift_out_of_body(Vec3& point, const TriangleBVH& body_bvh, double search_
     point = nf.point + clearance * normal;
   }
   return (point - start).norm();
+}
+
+void correct_network_step(const ClothModel& cloth, const NetworkSolverConfig& config,
+                          const PhysicsParams& physics, const TriangleBVH* body_next, Points& x,
+                          GarmentStepReport* report) {
+  // The strain limit, then the lift; where the lift moved vertices, up to three rounds more of
+  // both, so that the lift's kinks are smoothed and the last word is the lift's (on the relaxed
+  // model's skirt four rounds leave a third of the steps over the guard's strain bound that two
+  // did, and half the stretch).
+  constexpr int kRounds = 4;
+  const bool lift = body_next != nullptr && config.lift_out_of_body;
+  for (int round = 0; round < kRounds; ++round) {
+    if (config.strain_limit > 0) {
+      const StrainLimitReport limited =
+          limit_edge_stretch(cloth, config.strain_limit, config.strain_limit_iterations, x);
+      if (round == 0 && report != nullptr) {
+        report->strain_limited_edges = limited.corrected_edges;
+        report->stretch_before_limit = limited.max_stretch_before;
+      }
+    }
+    if (!lift) break;
+    double longest = 0;
+    const int lifted = lift_free_vertices_out_of_body(
+        x, cloth, *body_next, physics.contact_search_radius, physics.collision_eps, &longest);
+    if (round == 0 && report != nullptr) {
+      report->free_lifted = lifted;
+      report->max_free_lift = longest;
+    }
+    if (lifted == 0 || !(config.strain_limit > 0)) break;
+  }
+}
+
+int lift_free_vertices_out_of_body(Points& x, const ClothModel& cloth, const TriangleBVH& body_bvh,
+                                   double search_radius, double clearance, double* max_lift) {
+  int lifted = 0;
+  double longest = 0;
+  for (Eigen::Index v = 0; v < x.rows(); ++v) {
+    if (cloth.is_pinned(static_cast<int>(v))) continue;
+    Vec3 p = x.row(v).transpose();
+    const double moved = lift_out_of_body(p, body_bvh, search_radius, clearance);
+    if (moved > 0) {
+      x.row(v) = p.transpose();
+      ++lifted;
+      longest = std::max(longest, moved);
+    }
+  }
+  if (max_lift != nullptr) *max_lift = longest;
+  return lifted;
 }
 
 int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_radius) {

@@ -1,6 +1,7 @@
 #include "hood_cloth/stress/stress_suite.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -122,10 +123,43 @@ int condition_rank(const std::string& condition) {
   return it == order.end() ? static_cast<int>(order.size()) : it->second;
 }
 
-// The solver as results name it: "newton", "network", or "network+ls" for the network with its
-// step line-searched from coasting (scene key solver.line_search).
+// The network's corrections as results name them, in this order after "network": "+ls", its
+// step line-searched from coasting (scene key solver.line_search); "+limit", its edges' stretch
+// limited (solver.strain_limit); "+lift", the free vertices it leaves inside the body lifted out
+// (solver.lift_out_of_body).
+constexpr const char* kCorrections[] = {"+ls", "+limit", "+lift"};
+
+// The solver as results name it: "newton", or "network" with its corrections.
 std::string solver_label(const SceneConfig& config) {
-  return config.solver == "network" && config.network.line_search ? "network+ls" : config.solver;
+  if (config.solver != "network") return config.solver;
+  const bool on[] = {config.network.line_search, config.network.strain_limit > 0,
+                     config.network.lift_out_of_body};
+  std::string label = "network";
+  for (size_t i = 0; i < std::size(kCorrections); ++i) {
+    if (on[i]) label += kCorrections[i];
+  }
+  return label;
+}
+
+// The solvers hood_stress runs: the network with every subset of its corrections, then Newton.
+const std::vector<std::string>& known_solvers() {
+  static const std::vector<std::string> known = [] {
+    std::vector<std::string> v;
+    constexpr size_t n = std::size(kCorrections);
+    for (size_t count = 0; count <= n; ++count) {  // by number of corrections, then in order
+      for (unsigned mask = 0; mask < (1u << n); ++mask) {
+        if (static_cast<size_t>(__builtin_popcount(mask)) != count) continue;
+        std::string label = "network";
+        for (size_t i = 0; i < n; ++i) {
+          if (mask & (1u << i)) label += kCorrections[i];
+        }
+        v.push_back(label);
+      }
+    }
+    v.push_back("newton");
+    return v;
+  }();
+  return known;
 }
 
 // DIR/SCENE_MOTION_CONDITION_SOLVER + extension, with the conditions' '/' and '*' made
@@ -241,7 +275,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
     r.speed = condition.speed;
     r.motion_frames = motion_frames;
     r.steps = total;
-    r.substep_steps = r.pin_lift_steps = 0;
+    r.substep_steps = r.pin_lift_steps = r.free_lift_steps = 0;
     r.energy_start = r.energy_end = kNaN;
     tally[g].energy =
         std::make_unique<IncrementalPotential>(model.garments[g].cloth, model.config.physics);
@@ -335,6 +369,7 @@ std::vector<StressResult> run_stress(const SceneModel& base, SceneMotion& motion
       r.max_penetration = std::max(r.max_penetration, rep.max_penetration);
       r.substep_steps += rep.substeps > 1 ? 1 : 0;
       r.pin_lift_steps += rep.pins_lifted > 0 ? 1 : 0;
+      r.free_lift_steps += rep.free_lifted > 0 ? 1 : 0;
       if (event) {
         if (t.pending) ++r.unrecovered_events;
         t.pending = true;
@@ -422,6 +457,7 @@ std::string result_line(const StressResult& r) {
   j["blas_threads"] = count_or_null(r.blas_threads);
   j["substep_steps"] = count_or_null(r.substep_steps);
   j["pin_lift_steps"] = count_or_null(r.pin_lift_steps);
+  j["free_lift_steps"] = count_or_null(r.free_lift_steps);
   return j.dump();
 }
 
@@ -467,6 +503,7 @@ StressResult parse_result_line(const std::string& line) {
     r.blas_threads = count_of(j, "blas_threads");
     r.substep_steps = count_of(j, "substep_steps");
     r.pin_lift_steps = count_of(j, "pin_lift_steps");
+    r.free_lift_steps = count_of(j, "free_lift_steps");
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("stress result line: {}", e.what()));
   }
@@ -625,20 +662,26 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
         cell(pen), cell([](const StressResult* r) { return compact(r->drift_mm); }), cell(recover),
         n->nan_frames, strain(n), pen(n), compact(n->drift_mm), recover(n), fixed(n->median_ms, 0));
   }
-  const std::vector<const StressResult*> searched =
-      sorted([](const StressResult& r) { return r.solver == "network+ls"; });
-  if (searched.empty()) return s;
-  s += "\n| garment | condition | frames | network: guard | strain | pen mm | over rest mm "
-       "| network+ls: NaN | guard | strain | pen mm | over rest mm | recover | ms/step |\n"
-       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const StressResult* l : searched) {
-    const StressResult* net = network_beside(l);
-    const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
-    s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                     l->garment, l->condition, l->motion_frames,
-                     cell([](const StressResult* r) { return std::to_string(r->guard_frames); }),
-                     cell(strain), cell(pen), cell(settle_end), l->nan_frames, l->guard_frames,
-                     strain(l), pen(l), settle_end(l), recover(l), fixed(l->median_ms, 1));
+  // Each variant of the network beside the plain one, in a table of its own.
+  for (const std::string& variant : known_solvers()) {
+    if (variant == "network" || variant == "newton") continue;
+    const std::vector<const StressResult*> runs =
+        sorted([&](const StressResult& r) { return r.solver == variant; });
+    if (runs.empty()) continue;
+    s += fmt::format(
+        "\n| garment | condition | frames | network: guard | strain | pen mm | over rest mm "
+        "| {}: NaN | guard | strain | pen mm | over rest mm | recover | ms/step |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        variant);
+    for (const StressResult* l : runs) {
+      const StressResult* net = network_beside(l);
+      const auto cell = [&](auto f) { return net ? f(net) : std::string("-"); };
+      s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                       l->garment, l->condition, l->motion_frames,
+                       cell([](const StressResult* r) { return std::to_string(r->guard_frames); }),
+                       cell(strain), cell(pen), cell(settle_end), l->nan_frames, l->guard_frames,
+                       strain(l), pen(l), settle_end(l), recover(l), fixed(l->median_ms, 1));
+    }
   }
   return s;
 }
@@ -665,8 +708,9 @@ int run_stress_command(const StressCommandOptions& options) {
     }
   }
   for (const std::string& s : options.solvers) {
-    if (s != "network" && s != "network+ls" && s != "newton") {
-      throw Error(fmt::format("hood_stress: unknown solver '{}' (network, network+ls, newton)", s));
+    const auto& known = known_solvers();
+    if (std::find(known.begin(), known.end(), s) == known.end()) {
+      throw Error(fmt::format("hood_stress: unknown solver '{}' ({})", s, fmt::join(known, ", ")));
     }
   }
 
@@ -721,7 +765,11 @@ int run_stress_command(const StressCommandOptions& options) {
         if (solver != "newton" && !networks[solver]) {
           SceneConfig net = config;
           net.network.threads = options.threads;
-          net.network.line_search = solver == "network+ls";
+          net.network.line_search = solver.find("+ls") != std::string::npos;
+          net.network.lift_out_of_body = solver.find("+lift") != std::string::npos;
+          if (solver.find("+limit") != std::string::npos) {
+            net.network.strain_limit = options.strain_limit;
+          }
           override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
                           "hood_stress --weights");
           networks[solver] = std::make_unique<SceneModel>(SceneModel::build(net));

@@ -3,7 +3,8 @@
 // teleported body and jerked grippers, with the network and the Newton reference side by side.
 // Prints a table; writes OUTPUT.{jsonl,json,csv,txt}; a restart skips the runs OUTPUT.jsonl holds.
 //   hood_stress [CASE...] [--frames 10000] [--newton-frames 1] [--conditions a,b]
-//               [--solvers network,network+ls,newton] [-o PREFIX] [--steps-csv DIR] [--bag DIR]
+//               [--solvers network,network+ls,network+limit+lift,newton] [--strain-limit 0.2]
+//               [-o PREFIX] [--steps-csv DIR] [--bag DIR]
 // A CASE is SCENE.yaml (its own motion) or SCENE.yaml:MOTION.bag. Default: the four default scenes.
 #include <CLI/CLI.hpp>
 
@@ -23,8 +24,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--conditions", o.conditions, "conditions to run (default: all)")->delimiter(',');
   app.add_option("--solvers", o.solvers,
-                 "network, network+ls (line-searched from coasting), newton")
+                 "newton, network, and the network with any of +ls (line-searched from coasting), "
+                 "+limit (edge stretch limited to --strain-limit), +lift (free vertices inside the "
+                 "body lifted out) in that order, e.g. network+limit+lift")
       ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--strain-limit", o.strain_limit,
+                 "the +limit runs' largest edge stretch (solver.strain_limit)")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--weights", o.weights, "the network's model (.safetensors)")
       ->capture_default_str();

@@ -51,6 +51,19 @@ Eigen::RowVector3d free_mean_difference(const ClothModel& cloth, const Points& a
   return n > 0 ? Eigen::RowVector3d(sum / n) : sum;
 }
 
+// The corrections `net` turns on (strain limit, lift out of the body at t+1) applied to `x`, a
+// step of the prepared step of `s`, as Simulator::step applies them (the body's BVH at t+1 is
+// built here: this is the evaluation, not the runtime).
+void correct_at_next(const Sequence& s, const NetworkSolverConfig& net,
+                     const PhysicsParams& physics, Points& x) {
+  const BodyFrames& body = s.step_inputs().body;
+  std::optional<TriangleBVH> next;
+  if (body.at_next != nullptr && body.faces != nullptr && body.faces->rows() > 0) {
+    next.emplace(*body.at_next, *body.faces);
+  }
+  correct_network_step(s.cloth(), net, physics, next ? &*next : nullptr, x);
+}
+
 }  // namespace
 
 EvalResult evaluate(const TrainConfig& config, const std::string& model_path, std::ostream* log,
@@ -104,6 +117,14 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
     o.contact_rounds = config.eval.refine_contact_rounds;
     refreshed.emplace_back(fmt::format("network_newton_{}_refresh", k), NewtonSolver(o));
   }
+  // The network's step corrected as the scene keys solver.lift_out_of_body and
+  // solver.strain_limit correct it: lifted out of the body, and also stretch-limited.
+  std::vector<std::pair<std::string, NetworkSolverConfig>> corrected(2);
+  corrected[0].first = "network_lifted";
+  corrected[0].second.lift_out_of_body = true;
+  corrected[1].first = "network_limited_lifted";
+  corrected[1].second.lift_out_of_body = true;
+  corrected[1].second.strain_limit = config.eval.strain_limit;
   // The product's runtime (parity with the libtorch network: test_train EngineParity).
   InferenceEngine engine(model);
 
@@ -139,8 +160,9 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::vector<Points> reference;
       std::map<std::string, std::vector<double>> ratios, gaps;
       std::map<std::string, std::pair<double, int>> sq;
-      std::vector<std::string> one_step_methods{"network", "network_line_search", "coasting",
-                                                "jacobi"};
+      std::vector<std::string> one_step_methods{"network", "network_line_search"};
+      for (const auto& named : corrected) one_step_methods.push_back(named.first);
+      one_step_methods.insert(one_step_methods.end(), {"coasting", "jacobi"});
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
       for (const auto& r : refiners) one_step_methods.push_back(r.first);
       std::map<std::string, std::vector<double>> step_ms;
@@ -193,6 +215,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               segment_search.run(pot, x_in, &y);
             });
             step_ms["network_line_search"].back() += step_ms["network"].back();
+            // The network's step corrected (lifted out of the body, stretch limited), timed as
+            // the prediction plus the corrections.
+            for (const auto& [name, net] : corrected) {
+              timed(name, [&, net = &net](Points& y) {
+                y = candidates.at("network");
+                correct_at_next(ref, *net, config.physics, y);
+              });
+              step_ms[name].back() += step_ms["network"].back();
+            }
             // One Jacobi iteration of the stretch, bending and gravity terms from coasting
             // (physics/jacobi_step.h): no learning, about one gradient evaluation's cost.
             timed("jacobi", [&](Points& y) {
@@ -296,9 +327,15 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
         return x;
       };
       std::vector<std::pair<std::string, Method>> methods{
-          {"network", network},
-          {"network_line_search", network_line_search},
-          {"coasting", coasting}};
+          {"network", network}, {"network_line_search", network_line_search}};
+      for (const auto& [name, net] : corrected) {
+        methods.emplace_back(name, [&config, network, net = &net](Sequence& s) {
+          Points x = network(s);
+          if (x.allFinite()) correct_at_next(s, *net, config.physics, x);
+          return x;
+        });
+      }
+      methods.emplace_back("coasting", coasting);
       for (auto& [name, solver] : truncated) {
         methods.emplace_back(name, truncated_from(&solver, coasting));
       }

@@ -222,6 +222,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   ev.get("refine_iterations", &c.eval.refine_iterations);
   ev.get("refine_contact_rounds", &c.eval.refine_contact_rounds);
   ev.get("motions", &c.eval.motions);
+  ev.get("strain_limit", &c.eval.strain_limit);
   ev.finish();
   top.finish();
 
@@ -314,6 +315,8 @@ void TrainConfig::validate() const {
     require(std::count(eval.refine_iterations.begin(), eval.refine_iterations.begin() + i, k) == 0,
             f, fmt::format("evaluation.refine_iterations: {} appears twice", k));
   }
+  require(std::isfinite(eval.strain_limit) && eval.strain_limit > 0 && eval.strain_limit <= 10, f,
+          fmt::format("evaluation.strain_limit: {} is outside (0, 10]", eval.strain_limit));
   require(eval.refine_contact_rounds >= 0 && eval.refine_contact_rounds <= 100, f,
           fmt::format("evaluation.refine_contact_rounds: {} is outside [0, 100]",
                       eval.refine_contact_rounds));
@@ -412,6 +415,7 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "refine_iterations" << YAML::Value << YAML::Flow << eval.refine_iterations;
   out << YAML::Key << "refine_contact_rounds" << YAML::Value << eval.refine_contact_rounds;
   out << YAML::Key << "motions" << YAML::Value << YAML::Flow << eval.motions;
+  out << YAML::Key << "strain_limit" << YAML::Value << eval.strain_limit;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

@@ -364,6 +364,110 @@ TEST(NetworkSolver, RefineContactRoundsPushTheRefinedStepOutOfTheBody) {
   EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
 }
 
+// solver.lift_out_of_body: the box of the test above sweeps over the cloth within one step. The
+// plain network leaves free vertices inside it; with the lift every free vertex the step left
+// inside is moved out along its nearest face's normal to collision_eps outside (through the
+// bottom face here), and the others are the plain step's to the bit.
+TEST(NetworkSolver, LiftOutOfBodyMovesTheFreeVerticesInsideOut) {
+  const NetworkScene s(", lift_out_of_body: true");
+  const SceneConfig lifted_config = SceneConfig::load(s.scene);
+  EXPECT_TRUE(lifted_config.network.lift_out_of_body);
+  SceneConfig plain_config = lifted_config;
+  plain_config.network.lift_out_of_body = false;
+  TriMesh box = make_box(Vec3(0.3, 0.3, 0.1));
+  box.vertices.col(0).array() += 0.08;
+  box.vertices.col(1).array() += 0.08;
+  box.vertices.col(2).array() += -0.006 + 0.05;
+  const auto with_box = [&](const SceneConfig& config) {
+    SceneModel model = SceneModel::build(config);
+    model.body_faces = box.faces;
+    model.body_rest = box.vertices;
+    model.body_rest.col(0).array() += 0.5;  // at t, beyond the contact search radius
+    return model;
+  };
+  const SceneModel plain_model = with_box(plain_config), lifted_model = with_box(lifted_config);
+  Simulator plain(plain_model), lifted(lifted_model);
+  SceneState a, b;
+  plain.reset(a);
+  lifted.reset(b);
+  BodyFrame next = rest_frame(plain_model);
+  next.time = plain_model.config.dt;
+  next.body = box.vertices;
+  plain.step(a, next);
+  lifted.step(b, next);
+  const GarmentStepReport &ra = a.last_reports[0], &rb = b.last_reports[0];  // the cloth
+  ASSERT_TRUE(ra.finite);
+  ASSERT_TRUE(rb.finite);
+  EXPECT_EQ(ra.free_lifted, 0);
+  EXPECT_GT(ra.max_free_penetration, 3e-3);  // left inside
+  EXPECT_GT(rb.free_lifted, 0);
+  EXPECT_GT(rb.max_free_lift, 3e-3);
+  EXPECT_EQ(rb.max_free_penetration, 0.0);  // every free vertex out
+  const TriangleBVH body(box.vertices, box.faces);
+  const GarmentModel& cloth = lifted_model.garments[0];
+  const double eps = lifted_model.config.physics.collision_eps;
+  int moved = 0;
+  for (int v = 0; v < cloth.cloth.num_vertices(); ++v) {
+    const Vec3 p = b.x_curr[0].row(v).transpose();
+    if (b.x_curr[0].row(v) == a.x_curr[0].row(v)) continue;
+    ++moved;
+    EXPECT_FALSE(cloth.cloth.is_pinned(v)) << v;
+    const NearestFace nf = body.nearest(p, 0.05);
+    ASSERT_GE(nf.face, 0) << v;
+    EXPECT_NEAR(body.face_normal(nf.face).dot(p - nf.point), eps, 1e-9) << v;
+    EXPECT_NEAR(p.z(), -0.006 - eps, 1e-9) << v;  // out through the bottom face
+  }
+  EXPECT_EQ(moved, rb.free_lifted);
+  // The strip, far from the box, is the plain step's.
+  EXPECT_EQ(b.x_curr[1], a.x_curr[1]);
+  EXPECT_EQ(b.last_reports[1].free_lifted, 0);
+  const NetworkScene bad(", lift_out_of_body: maybe");
+  const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+  EXPECT_NE(e.find("solver.lift_out_of_body"), std::string::npos) << e;
+}
+
+// solver.strain_limit: the random network's steps stretch edges far beyond 20%; limited, no edge
+// of a published step is longer than 1.2 times its rest length, and the report says how far the
+// step itself went.
+TEST(NetworkSolver, StrainLimitBoundsThePublishedStretch) {
+  const NetworkScene s(", strain_limit: 0.2, strain_limit_iterations: 200");
+  const SceneConfig limited_config = SceneConfig::load(s.scene);
+  EXPECT_DOUBLE_EQ(limited_config.network.strain_limit, 0.2);
+  EXPECT_EQ(limited_config.network.strain_limit_iterations, 200);
+  SceneConfig plain_config = limited_config;
+  plain_config.network.strain_limit = 0;
+  const SceneModel plain_model = model_with_body(plain_config),
+                   limited_model = model_with_body(limited_config);
+  Simulator plain(plain_model), limited(limited_model);
+  SceneState a, b;
+  plain.reset(a);
+  limited.reset(b);
+  double plain_worst = 0;
+  for (int k = 1; k <= 5; ++k) {
+    plain.step(a, frame_at(plain_model, k));
+    limited.step(b, frame_at(limited_model, k));
+    for (size_t g = 0; g < limited_model.garments.size(); ++g) {
+      const GarmentStepReport& r = b.last_reports[g];
+      ASSERT_TRUE(r.finite);
+      EXPECT_LE(r.max_edge_stretch, 0.2 + 1e-4) << "garment " << g << " step " << k;
+      if (r.strain_limited_edges > 0) {
+        EXPECT_GT(r.stretch_before_limit, 0.2);
+      }
+      EXPECT_EQ(a.last_reports[g].strain_limited_edges, 0);
+      plain_worst = std::max(plain_worst, a.last_reports[g].max_edge_stretch);
+    }
+  }
+  EXPECT_GT(plain_worst, 0.2);  // the limit had work to do
+  for (const auto& [extra, key] : std::vector<std::pair<std::string, std::string>>{
+           {", strain_limit: -0.1", "solver.strain_limit"},
+           {", strain_limit: .nan", "solver.strain_limit"},
+           {", strain_limit_iterations: 0", "solver.strain_limit_iterations"}}) {
+    const NetworkScene bad(extra);
+    const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+    EXPECT_NE(e.find(key), std::string::npos) << e;
+  }
+}
+
 TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
   const NetworkScene s;
   const SceneModel model = model_with_body(SceneConfig::load(s.scene));
@@ -440,18 +544,21 @@ TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
 }
 
 TEST(NetworkSolver, AStepAllocatesNothingAfterTheFirstFrames) {
-  const NetworkScene s;
-  const SceneModel model = model_with_body(SceneConfig::load(s.scene));
-  Simulator sim(model);
-  SceneState state;
-  sim.reset(state);
-  std::vector<BodyFrame> frames;
-  for (int k = 1; k <= 8; ++k) frames.push_back(frame_at(model, k));
-  for (int k = 0; k < 3; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
-  const std::int64_t before = testing::allocations.load();
-  for (int k = 3; k < 8; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
-  EXPECT_EQ(testing::allocations.load() - before, 0) << "heap allocations in 5 network steps";
-  EXPECT_TRUE(state.x_curr[0].allFinite());
+  for (const std::string extra : {"", ", lift_out_of_body: true, strain_limit: 0.2"}) {
+    const NetworkScene s(extra);
+    const SceneModel model = model_with_body(SceneConfig::load(s.scene));
+    Simulator sim(model);
+    SceneState state;
+    sim.reset(state);
+    std::vector<BodyFrame> frames;
+    for (int k = 1; k <= 8; ++k) frames.push_back(frame_at(model, k));
+    for (int k = 0; k < 3; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
+    const std::int64_t before = testing::allocations.load();
+    for (int k = 3; k < 8; ++k) sim.step(state, frames[static_cast<size_t>(k)]);
+    EXPECT_EQ(testing::allocations.load() - before, 0)
+        << "heap allocations in 5 network steps" << extra;
+    EXPECT_TRUE(state.x_curr[0].allFinite());
+  }
 }
 
 TEST(NetworkSolver, RunsWithoutABodyAndMatchesNewtonsReportLayout) {

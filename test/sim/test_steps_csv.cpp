@@ -106,6 +106,9 @@ TEST(StepsCsv, RowsNameTheWorstEdgesOfEachStep) {
     EXPECT_EQ(cells[column("compression_link")], "") << line;
     EXPECT_EQ(cells[column("stretch_link")], "") << line;
     EXPECT_EQ(cells[column("inside_vertices")], "-1") << line;
+    // Newton lifts no free vertex (solver.lift_out_of_body is the network's).
+    EXPECT_EQ(cells[column("free_lifted")], "0") << line;
+    EXPECT_EQ(cells[column("max_free_lift_mm")], "0.000") << line;
   }
   EXPECT_EQ(rows, 8);
   EXPECT_GT(compressed_rows, 0);

@@ -228,14 +228,17 @@ TEST(StressSuite, ABrokenNetworkIsCountedNotHidden) {
   }
 }
 
-// --solvers network,network+ls: the same network alone and with its step line-searched from
-// coasting (the scene key solver.line_search), each under its own label and in the third table.
-TEST(StressSuite, TheLineSearchedNetworkRunsBesideThePlainOne) {
+// --solvers network,network+ls,network+limit+lift: the same network alone, with its step
+// line-searched from coasting (the scene key solver.line_search), and with its edges' stretch
+// limited and the free vertices it leaves inside the body lifted out (solver.strain_limit,
+// solver.lift_out_of_body), each under its own label and in a table of its own beside the plain
+// network.
+TEST(StressSuite, TheNetworkVariantsRunBesideThePlainOne) {
   const SuiteScene s("network");
   StressCommandOptions o;
   o.cases = {s.scene};
   o.conditions = {"speed_4x"};
-  o.solvers = {"network", "network+ls"};
+  o.solvers = {"network", "network+ls", "network+limit+lift"};
   o.frames = 30;
   o.suite = short_options();
   o.output = s.dir.file("out/stress");
@@ -245,13 +248,18 @@ TEST(StressSuite, TheLineSearchedNetworkRunsBesideThePlainOne) {
     std::ifstream lines(o.output + ".jsonl");
     for (std::string line; std::getline(lines, line);) results.push_back(parse_result_line(line));
   }
-  ASSERT_EQ(results.size(), 2u);
+  ASSERT_EQ(results.size(), 3u);
   EXPECT_EQ(results[0].solver, "network");
   EXPECT_EQ(results[1].solver, "network+ls");
+  EXPECT_EQ(results[2].solver, "network+limit+lift");
+  EXPECT_EQ(results[0].free_lift_steps, 0);
+  EXPECT_EQ(results[1].free_lift_steps, 0);
+  EXPECT_GE(results[2].free_lift_steps, 0);
+  EXPECT_LE(results[2].free_lift_steps, results[2].steps);
   for (const StressResult& r : results) {
     EXPECT_EQ(r.steps, results[0].steps) << r.solver;
     EXPECT_GE(r.guard_frames, r.nan_frames) << r.solver;
-    std::printf("%-10s strain %.1f%%  pen %.2f mm  guard %d  NaN %d  %.2f ms\n", r.solver.c_str(),
+    std::printf("%-12s strain %.1f%%  pen %.2f mm  guard %d  NaN %d  %.2f ms\n", r.solver.c_str(),
                 100 * r.max_edge_strain, 1e3 * r.max_penetration, r.guard_frames, r.nan_frames,
                 r.median_ms);
   }
@@ -260,13 +268,18 @@ TEST(StressSuite, TheLineSearchedNetworkRunsBesideThePlainOne) {
   std::ifstream md_file(o.output + ".md");
   const std::string md((std::istreambuf_iterator<char>(md_file)), std::istreambuf_iterator<char>());
   EXPECT_NE(md.find("| network+ls: NaN |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| network+limit+lift: NaN |"), std::string::npos) << md;
+  // The strain limit holds the corrected run's edges near 20% (its 50 sweeps a step are a cap,
+  // not a guarantee) where the plain one stretched them far more.
+  EXPECT_GT(results[0].max_edge_stretch, 0.5);
+  EXPECT_LT(results[2].max_edge_stretch, 0.22);
   EXPECT_NE(md.find(fmt::format("| cloth | speed_4x | {} | {} |", results[1].motion_frames,
                                 results[0].guard_frames)),
             std::string::npos)
       << md;
-  // Again: both runs are in the results file, neither runs twice.
+  // Again: the runs are in the results file, none runs twice.
   ASSERT_EQ(run_stress_command(o), 0);
-  EXPECT_EQ(count_lines(o.output + ".jsonl"), 2);
+  EXPECT_EQ(count_lines(o.output + ".jsonl"), 3);
 }
 
 TEST(StressSuite, ConditionsThatDoNotApplyAreRefused) {
@@ -323,6 +336,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.max_strain_step = 77;
   r.substep_steps = 5;
   r.pin_lift_steps = 0;
+  r.free_lift_steps = 12;
   r.weight = 0.98;
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
@@ -332,6 +346,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   EXPECT_EQ(back.max_strain_step, 77);
   EXPECT_EQ(back.substep_steps, 5);
   EXPECT_EQ(back.pin_lift_steps, 0);
+  EXPECT_EQ(back.free_lift_steps, 12);
   EXPECT_DOUBLE_EQ(back.weight, 0.98);
   // A results file written before end_speed and the BLAS threads were recorded still resumes,
   // with NaN and -1 (unknown) there.
@@ -341,10 +356,12 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   old_line.erase("max_strain_step");
   old_line.erase("substep_steps");
   old_line.erase("weight_n");
+  old_line.erase("free_lift_steps");
   EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
   EXPECT_EQ(parse_result_line(old_line.dump()).blas_threads, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).max_strain_step, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).substep_steps, -1);
+  EXPECT_EQ(parse_result_line(old_line.dump()).free_lift_steps, -1);
   // Its weight from its drift in J and in mm, when there is one.
   old_line["energy_drift_j"] = 0.049;
   old_line["energy_drift_mm"] = 50.0;
@@ -532,8 +549,18 @@ TEST(StressSuite, TheCommandNamesUnknownConditionsAndSolvers) {
     EXPECT_NE(std::string(e.what()).find("speed_4x"), std::string::npos) << e.what();
   }
   o.conditions.clear();
-  o.solvers = {"bullet"};
-  EXPECT_THROW(run_stress_command(o), Error);
+  o.solvers = {"network+lft"};
+  try {
+    run_stress_command(o);
+    FAIL() << "an unknown solver ran";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown solver 'network+lft' (network, network+ls, "
+                                         "network+limit, network+lift, network+ls+limit, "
+                                         "network+ls+lift, network+limit+lift, "
+                                         "network+ls+limit+lift, newton)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -51,9 +51,9 @@ evaluation:
     EXPECT_FALSE(e.garment_held_out);  // trained on here
     std::map<std::string, OneStepStats> by;
     for (const OneStepStats& s : e.one_step) by[s.method] = s;
-    for (const char* m :
-         {"network", "network_line_search", "coasting", "jacobi", "newton_1", "newton_2",
-          "newton_3", "newton_5", "network_newton_1", "network_newton_3"}) {
+    for (const char* m : {"network", "network_line_search", "network_lifted",
+                          "network_limited_lifted", "coasting", "jacobi", "newton_1", "newton_2",
+                          "newton_3", "newton_5", "network_newton_1", "network_newton_3"}) {
       ASSERT_TRUE(by.count(m)) << m;
       EXPECT_EQ(by[m].samples, 2) << m;
       EXPECT_GE(by[m].median_ms, 0.0) << m;
@@ -99,8 +99,9 @@ evaluation:
     for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined3_r[i], refined_r[i] + 1e-9) << i;
     std::set<std::string> rollouts;
     for (const RolloutStats& s : e.rollouts) rollouts.insert(s.method);
-    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "network_line_search", "coasting",
-                                               "newton_1", "newton_2", "newton_3", "newton_5",
+    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "network_line_search", "network_lifted",
+                                               "network_limited_lifted", "coasting", "newton_1",
+                                               "newton_2", "newton_3", "newton_5",
                                                "network_newton_1", "network_newton_3", "newton"}));
     for (const RolloutStats& s : e.rollouts) {
       EXPECT_EQ(s.frames, 4) << s.method;
@@ -119,7 +120,7 @@ evaluation:
   EXPECT_EQ(j["blas"]["library"], blas_runtime().library);  // what the run's Newton ran on
   EXPECT_NE(log.str().find("[hood_eval] BLAS: "), std::string::npos);
   const std::string csv = eval_one_step_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 10 * r.cases.size()));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 12 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
   // Every sample with an r also has its energy at stake, and the split counts them all.

@@ -100,6 +100,7 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("evaluation: {refine_iterations: [2, 2]}", "refine_iterations: 2 appears twice");
   expect("evaluation: {refine_contact_rounds: 101}",
          "refine_contact_rounds: 101 is outside [0, 100]");
+  expect("evaluation: {strain_limit: 0}", "evaluation.strain_limit: 0 is outside (0, 10]");
   expect("network: [1, 2]", "'network' must be a map");
   expect("data: {rest_start_probability: 1.5}", "rest_start_probability must be in [0, 1]");
   expect("data: {moving_starts: false, rest_start_probability: 0.5}", "needs data.moving_starts");

@@ -95,6 +95,24 @@ struct NetworkSolverConfig {
   /// the published step is never above both coasting and the network's step in energy. Off by
   /// default (HOOD publishes the network's step). Scene key `solver: {line_search: ...}`.
   bool line_search = false;
+  /// Move each free vertex that the network's step (after the line search and the strain limit,
+  /// before any refinement) leaves inside the body at t+1 out along its nearest body face's normal
+  /// to physics.collision_eps outside it (lift_out_of_body(), as pin targets are lifted): an
+  /// inelastic contact response after the prediction, since the next step's velocity is taken
+  /// from the lifted positions. HOOD has none; the network alone lets a fast body part through
+  /// the cloth (the thigh through the skirt). One nearest-face query per free vertex. Off by
+  /// default. Scene key `solver: {lift_out_of_body: ...}`.
+  bool lift_out_of_body = false;
+  /// When > 0, the largest edge stretch (l / l_rest - 1, dimensionless) the network's step may
+  /// leave: after the line search and before the lift (and, while the lift moves vertices, again
+  /// after it, four rounds of both at most: correct_network_step()), limit_edge_stretch()
+  /// (physics/strain_limit.h: Provot's deformation constraints, Gauss-Seidel over the mesh edges,
+  /// up to strain_limit_iterations sweeps) shortens every longer edge to it. A correction to keep a
+  /// step from tearing the cloth, not physics: it moves vertices off the potential's minimum. 0,
+  /// the default, is off. Scene keys `solver: {strain_limit: ..., strain_limit_iterations: ...}`
+  /// (>= 0; 1 - 1000, default 50).
+  double strain_limit = 0.0;
+  int strain_limit_iterations = 50;
 };
 
 /// Adaptive substeps of the Newton reference (scene keys `solver: {max_substeps, substep_strain}`).

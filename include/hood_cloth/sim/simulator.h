@@ -120,6 +120,14 @@ struct GarmentStepReport {
   /// (PinSetConfig::outside_body), and the longest such lift (m).
   int pins_lifted = 0;
   double max_pin_lift = 0;
+  /// Network solver with network.lift_out_of_body: the free vertices its step left inside the
+  /// body at t+1 and lifted out of it, and the longest such lift (m); 0 otherwise.
+  int free_lifted = 0;
+  double max_free_lift = 0;
+  /// Network solver with network.strain_limit: the edges over the bound in the network's step
+  /// (shortened to it), and that step's largest stretch before the correction; 0 otherwise.
+  int strain_limited_edges = 0;
+  double stretch_before_limit = 0;
   /// Newton solver: the substeps the step was solved in (SubstepConfig; 1: one implicit step).
   /// newton then holds the last substep's residuals and energy (at its dt / substeps) and the
   /// counts and time of every solve the step took, the first whole step's included.
@@ -297,5 +305,24 @@ int count_inside(const Points& x, const TriangleBVH& body_bvh, double search_rad
 /// face, as in a crease between two links. Returns how far it moved (m; 0: it was outside).
 double lift_out_of_body(Vec3& point, const TriangleBVH& body_bvh, double search_radius,
                         double clearance);
+/// The corrections of a network step `x` (N x 3, world, m) of garment `cloth` that `config`
+/// turns on, as Simulator::step applies them after the line search: the strain limit
+/// (config.strain_limit, limit_edge_stretch()), then the lift of the free vertices inside the
+/// body at t+1 (config.lift_out_of_body, against `body_next`; none when it is null), and while
+/// the lift moves vertices and the limit is on, both again, four rounds at most (the last word
+/// is the lift's: no free vertex is left inside, some edges can be over the bound). The first
+/// round's counts go into
+/// *report's free_lifted, max_free_lift, strain_limited_edges and stretch_before_limit when given
+/// (the caller zeroes them). No allocation. Throws Error from limit_edge_stretch() on a wrong
+/// size of `x`.
+void correct_network_step(const ClothModel& cloth, const NetworkSolverConfig& config,
+                          const PhysicsParams& physics, const TriangleBVH* body_next, Points& x,
+                          GarmentStepReport* report = nullptr);
+/// lift_out_of_body() for every free vertex of `x` (one not pinned in `cloth`; x has its
+/// vertex count): returns how many were inside and moved, and the longest move (m) in
+/// *max_lift when given. No allocation.
+int lift_free_vertices_out_of_body(Points& x, const ClothModel& cloth, const TriangleBVH& body_bvh,
+                                   double search_radius, double clearance,
+                                   double* max_lift = nullptr);
 
 }  // namespace hood_cloth

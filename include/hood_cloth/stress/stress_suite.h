@@ -120,10 +120,15 @@ struct StressResult {
   /// the body (PinSetConfig::outside_body); -1 when unknown (a results line written before they
   /// were recorded).
   int substep_steps = -1, pin_lift_steps = -1;
+  /// Network with solver.lift_out_of_body: steps in which it lifted free vertices out of the
+  /// body; 0 for the other solvers, -1 when unknown (a results line written before it was
+  /// recorded).
+  int free_lift_steps = -1;
 };
 
 /// Runs every garment of `base` (the scene with its solver: "newton" or "network", results name
-/// the network with solver.line_search "network+ls"; the rest switch and the network guard are
+/// the network with its corrections as StressCommandOptions::solvers names them, e.g.
+/// "network+ls" with solver.line_search; the rest switch and the network guard are
 /// turned off here) under `condition` for
 /// `motion_frames_min` motion frames or more (whole loops of `motion`, which must be built on a
 /// model with the same body and frames), between two settles. Returns one result per garment.
@@ -148,7 +153,8 @@ std::string stress_csv(const std::vector<StressResult>& results);
 std::string stress_table(const std::vector<StressResult>& results);
 /// The README's Markdown tables: every network run longer than one loop, then each Newton run
 /// beside the network's run of the same frames ("-" where that one has not run), then (when there
-/// are any) each line-searched network run ("network+ls") beside the network's of the same frames.
+/// are any) each run of the network with corrections ("network+ls", "network+limit+lift"...; a
+/// table per variant) beside the plain network's of the same frames.
 /// "over rest mm": the energy after the first settle and after the last one (the first table: the
 /// last one only) above Newton's after its first settle under the same condition (the garment's
 /// rest state), as mm of the garment's rise; "-" without a Newton run of that condition.
@@ -159,10 +165,14 @@ struct StressCommandOptions {
   /// Cases: "SCENE.yaml" (its own motion) or "SCENE.yaml:MOTION.bag".
   std::vector<std::string> cases;
   std::vector<std::string> conditions;  ///< names of standard_conditions() ("" / empty: all)
-  /// "network", "network+ls" (the network's step line-searched from coasting, scene key
-  /// solver.line_search) and "newton".
+  /// "network", the network with corrections appended in this order: "+ls" (its step
+  /// line-searched from coasting, scene key solver.line_search), "+limit" (its edges' stretch
+  /// limited to strain_limit, solver.strain_limit), "+lift" (the free vertices it leaves inside
+  /// the body lifted out, solver.lift_out_of_body), e.g. "network+limit+lift"; and "newton".
   std::vector<std::string> solvers{"network", "newton"};
-  int frames = 10000;     ///< motion frames of the network runs (line-searched too)
+  int frames = 10000;  ///< motion frames of the network runs (line-searched too)
+  /// The "+limit" runs' solver.strain_limit: the physics acceptance's bound on edge stretch.
+  double strain_limit = 0.2;
   int newton_frames = 1;  ///< motion frames of the Newton runs (1: one loop of the motion)
   int threads = 1;        ///< the network engine's threads
   std::string weights = "package://hood_cloth/models/default/model.safetensors";

@@ -12,7 +12,11 @@
 // for "network_newton_K" (K from config.eval.refine_iterations): K Newton iterations started from
 // the network's step instead of from coasting (the network as the reference solver's initial
 // guess), and for "network_line_search": the network's step moved along the segment from
-// coasting to the lowest potential of a few trials (physics/segment_search.h). One step only,
+// coasting to the lowest potential of a few trials (physics/segment_search.h), and for
+// "network_lifted": the network's step with the free vertices it leaves inside the body at t+1
+// lifted out along the nearest face's normal (scene key solver.lift_out_of_body), and for
+// "network_limited_lifted": the same with the edges' stretch first limited to
+// config.eval.strain_limit (solver.strain_limit). One step only,
 // "jacobi": one Jacobi iteration of the stretch, bending and gravity terms from coasting
 // (physics/jacobi_step.h), the cheapest non-learned step.
 #pragma once

@@ -58,6 +58,10 @@ struct EvalConfig {
   int refine_contact_rounds = 0;
   /// Held-out motions evaluated, by name; empty: all of them. An unknown name is an error.
   std::vector<std::string> motions;
+  /// The edge stretch bound of "network_limited_lifted" (the network's step with
+  /// solver.strain_limit at this and solver.lift_out_of_body): the physics acceptance's bar.
+  /// In (0, 10].
+  double strain_limit = 0.2;
 };
 
 /// Everything hood_train reads.
