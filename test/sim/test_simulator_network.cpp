@@ -91,6 +91,17 @@ BodyFrame frame_at(const SceneModel& model, int k) {
   return f;
 }
 
+// A 0.3 x 0.3 x 0.1 m box over the 9 x 9 cloth from z = -0.006 up, so that the cloth (at 0.012,
+// falling some 11 mm in the first step) is inside it: the case of a body part sweeping into the
+// cloth within one step.
+TriMesh box_over_cloth() {
+  TriMesh box = make_box(Vec3(0.3, 0.3, 0.1));
+  box.vertices.col(0).array() += 0.08;
+  box.vertices.col(1).array() += 0.08;
+  box.vertices.col(2).array() += -0.006 + 0.05;
+  return box;
+}
+
 std::string scene_error(const std::function<void()>& f) {
   try {
     f();
@@ -331,11 +342,7 @@ TEST(NetworkSolver, RefineContactRoundsPushTheRefinedStepOutOfTheBody) {
     const SceneConfig config = SceneConfig::load(s.scene);
     EXPECT_EQ(config.network.refine_contact_rounds, rounds);
     SceneModel model = SceneModel::build(config);
-    TriMesh box = make_box(Vec3(0.3, 0.3, 0.1));
-    box.vertices.col(0).array() += 0.08;
-    box.vertices.col(1).array() += 0.08;
-    // From z = -0.006 up: the cloth (at 0.012, falling some 11 mm in this first step) inside.
-    box.vertices.col(2).array() += -0.006 + 0.05;
+    const TriMesh box = box_over_cloth();
     model.body_faces = box.faces;
     model.body_rest = box.vertices;
     model.body_rest.col(0).array() += 0.5;  // at t, beyond the contact search radius
@@ -374,10 +381,7 @@ TEST(NetworkSolver, LiftOutOfBodyMovesTheFreeVerticesInsideOut) {
   EXPECT_TRUE(lifted_config.network.lift_out_of_body);
   SceneConfig plain_config = lifted_config;
   plain_config.network.lift_out_of_body = false;
-  TriMesh box = make_box(Vec3(0.3, 0.3, 0.1));
-  box.vertices.col(0).array() += 0.08;
-  box.vertices.col(1).array() += 0.08;
-  box.vertices.col(2).array() += -0.006 + 0.05;
+  const TriMesh box = box_over_cloth();
   const auto with_box = [&](const SceneConfig& config) {
     SceneModel model = SceneModel::build(config);
     model.body_faces = box.faces;
