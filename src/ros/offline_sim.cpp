@@ -48,6 +48,8 @@ struct GarmentStats {
   long refresh_steps = 0, contacts_added = 0;   // Newton's contact refresh (contact_rounds)
   long pin_lift_steps = 0;                      // steps with a pin target lifted out of the body
   long free_lift_steps = 0;                     // network steps with free vertices lifted out
+  long strain_limit_steps = 0;                  // network steps with edges shortened to the bound
+  double max_stretch_before_limit = 0;          // the largest stretch those steps predicted
   long substep_steps = 0, max_substeps = 1;     // Newton steps solved in substeps
   double max_pin_lift = 0;                      // m
   void add(const GarmentStepReport& r) {
@@ -65,6 +67,8 @@ struct GarmentStats {
     contacts_added += r.newton.contacts_added;
     pin_lift_steps += r.pins_lifted > 0 ? 1 : 0;
     free_lift_steps += r.free_lifted > 0 ? 1 : 0;
+    strain_limit_steps += r.strain_limited_edges > 0 ? 1 : 0;
+    max_stretch_before_limit = std::max(max_stretch_before_limit, r.stretch_before_limit);
     substep_steps += r.substeps > 1 ? 1 : 0;
     max_substeps = std::max<long>(max_substeps, r.substeps);
     max_pin_lift = std::max(max_pin_lift, r.max_pin_lift);
@@ -173,11 +177,16 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     summary["refine_iterations"] = refine;
     summary["line_search"] = config.network.line_search;
     summary["lift_out_of_body"] = config.network.lift_out_of_body;
+    summary["strain_limit"] = config.network.strain_limit;  // 0: off
     fmt::print(
-        "solver network: {} ({} engine thread(s), {} kernels{}{}{}); ms/step is the batch's "
+        "solver network: {} ({} engine thread(s), {} kernels{}{}{}{}); ms/step is the batch's "
         "prediction{}{}\n",
         config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
         config.network.line_search ? ", line search from coasting" : "",
+        config.network.strain_limit > 0
+            ? fmt::format(", edges stretched past {:g}% shortened to it",
+                          100 * config.network.strain_limit)
+            : "",
         config.network.lift_out_of_body ? ", free vertices inside the body lifted out" : "",
         refine > 0 ? fmt::format(", {} Newton iteration(s) from its step", refine) : "",
         config.network.line_search ? " and the garment's line search" : "",
@@ -219,6 +228,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
       out["fallback_steps"] = s.fallback_steps;  // replaced by Newton (scene key fallback)
       // Free vertices the step left inside the body, lifted out (solver.lift_out_of_body).
       out["free_lift_steps"] = s.free_lift_steps;
+      // Steps with edges stretched past solver.strain_limit, shortened to it, and the largest
+      // stretch (l/l_rest - 1) the network predicted in them.
+      out["strain_limit_steps"] = s.strain_limit_steps;
+      out["max_stretch_before_limit"] = s.max_stretch_before_limit;
       if (refine > 0)
         out["mean_newton_iterations"] = mean_iters;  // the refinement's and fallback's
     } else {
@@ -247,6 +260,14 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     }
     if (s.asleep_steps > 0) {
       fmt::print("{:<12} {} of {} steps asleep (rest switch)\n", "", s.asleep_steps, s.steps);
+    }
+    if (network && s.strain_limit_steps > 0) {
+      fmt::print("{:<12} {} of {} network steps strain-limited (up to {:.1f}% before)\n", "",
+                 s.strain_limit_steps, s.steps, 100 * s.max_stretch_before_limit);
+    }
+    if (network && s.free_lift_steps > 0) {
+      fmt::print("{:<12} {} of {} network steps with free vertices lifted out of the body\n", "",
+                 s.free_lift_steps, s.steps);
     }
   }
   if (!options.summary.empty()) {

@@ -32,7 +32,8 @@ StepsCsv::StepsCsv(const SceneModel& model, std::string path)
           "deepest_vertex,finite,asleep,fallback,deepest_link,stretch_link,"
           "stretch_link_distance_mm,contacts_added,max_free_penetration_mm,compression_v0,"
           "compression_v1,compression_link,compression_link_distance_mm,inside_vertices,"
-          "pins_lifted,max_pin_lift_mm,substeps,free_lifted,max_free_lift_mm\n";
+          "pins_lifted,max_pin_lift_mm,substeps,free_lifted,max_free_lift_mm,strain_limited_edges,"
+          "stretch_before_limit\n";
 }
 
 StepsCsv::~StepsCsv() {
@@ -80,7 +81,7 @@ void StepsCsv::write(const Simulator& sim, const SceneState& state) {
                                 : 0.0;
     out_ << fmt::format(
         "{},{:.6f},{},{},{:d},{:.3g},{:.6g},{:.5f},{},{},{:.5f},{:.3f},{},{:d},{:d},{:d},{},{},"
-        "{},{},{:.3f},{},{},{},{},{},{},{:.3f},{},{},{:.3f}\n",
+        "{},{},{:.3f},{},{},{},{},{},{},{:.3f},{},{},{:.3f},{},{:.5f}\n",
         state.frame, state.time, model_.garments[g].name, r.newton.iterations, r.newton.converged,
         residual, r.energy_reported ? r.newton.energy.total() : std::nan(""), r.max_edge_stretch,
         stretched ? stretched->v0 : -1, stretched ? stretched->v1 : -1, r.max_edge_compression,
@@ -88,7 +89,7 @@ void StepsCsv::write(const Simulator& sim, const SceneState& state) {
         stretch_link, stretch_distance, r.newton.contacts_added, 1e3 * r.max_free_penetration,
         compressed ? compressed->v0 : -1, compressed ? compressed->v1 : -1, compression_link,
         compression_distance, inside, r.pins_lifted, 1e3 * r.max_pin_lift, r.substeps,
-        r.free_lifted, 1e3 * r.max_free_lift);
+        r.free_lifted, 1e3 * r.max_free_lift, r.strain_limited_edges, r.stretch_before_limit);
   }
 }
 

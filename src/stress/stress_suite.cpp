@@ -105,6 +105,16 @@ std::string compact(double v) {
   return std::isfinite(v) && std::abs(v) >= 1e5 ? fmt::format("{:.1e}", v) : fixed(v, 1);
 }
 
+// A weights file as results name it: relative to the root of the package that holds it (the
+// same on any clone: "models/default/model.safetensors"), else absolute.
+std::string model_name(const std::string& weights) {
+  const std::filesystem::path file = std::filesystem::absolute(weights).lexically_normal();
+  const std::string root = find_package_root(file.string());
+  if (root.empty()) return file.generic_string();
+  return file.lexically_relative(std::filesystem::absolute(root).lexically_normal())
+      .generic_string();
+}
+
 std::string run_key(const std::string& scene, const std::string& motion,
                     const std::string& condition, const std::string& solver, int frames) {
   return fmt::format("{}|{}|{}|{}|{}", scene, motion, condition, solver, frames);
@@ -430,6 +440,7 @@ std::string result_line(const StressResult& r) {
   j["garment"] = r.garment;
   j["condition"] = r.condition;
   j["solver"] = r.solver;
+  j["model"] = r.model.empty() ? nlohmann::json() : nlohmann::json(r.model);
   j["vertices"] = r.vertices;
   j["requested_frames"] = r.requested_frames;
   j["dt"] = r.dt;
@@ -470,6 +481,7 @@ StressResult parse_result_line(const std::string& line) {
     r.garment = j.at("garment").get<std::string>();
     r.condition = j.at("condition").get<std::string>();
     r.solver = j.at("solver").get<std::string>();
+    if (j.contains("model") && !j.at("model").is_null()) r.model = j.at("model").get<std::string>();
     r.vertices = j.at("vertices").get<int>();
     r.requested_frames = j.at("requested_frames").get<int>();
     r.dt = j.at("dt").get<double>();
@@ -629,10 +641,18 @@ std::string stress_markdown(const std::vector<StressResult>& results) {
     return over_rest(r, r->energy_start) + " / " + over_rest(r, r->energy_end);
   };
 
+  // The networks' weights, where the lines recorded them.
+  std::vector<std::string> models;
+  for (const StressResult& r : results) {
+    if (!r.model.empty() && std::find(models.begin(), models.end(), r.model) == models.end()) {
+      models.push_back(r.model);
+    }
+  }
   std::string s =
-      "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm "
-      "| end over rest mm | recover |\n"
-      "|---|---|---|---|---|---|---|---|---|---|\n";
+      models.empty() ? std::string() : fmt::format("Network: `{}`.\n\n", fmt::join(models, "`, `"));
+  s += "| garment | condition | frames | NaN | guard | strain | pen mm | drift mm "
+       "| end over rest mm | recover |\n"
+       "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StressResult* r : sorted(
            [](const StressResult& r) { return r.solver == "network" && r.requested_frames > 1; })) {
     s += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r->garment,
@@ -754,6 +774,24 @@ int run_stress_command(const StressCommandOptions& options) {
     const SceneModel newton = SceneModel::build(config);
     // The network's scenes, built when first needed: plain and line-searched.
     std::map<std::string, std::unique_ptr<SceneModel>> networks;
+    // The model those runs use. Lines of another model under the same prefix would be taken for
+    // its runs (and skipped as done) and tabulated with them: refused.
+    std::string model;
+    if (std::any_of(options.solvers.begin(), options.solvers.end(),
+                    [](const std::string& solver) { return solver != "newton"; })) {
+      SceneConfig net = config;
+      override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
+                      "hood_stress --weights");
+      model = model_name(net.network.weights);
+      for (const StressResult& earlier : results) {
+        if (earlier.scene == config.name && !earlier.model.empty() && earlier.model != model) {
+          throw Error(
+              fmt::format("hood_stress: {} holds runs of {} with the model {}, this run's is {}: "
+                          "give another --output",
+                          lines_path, config.name, earlier.model, model));
+        }
+      }
+    }
     SceneMotion motion(newton, motion_bag);
     for (const StressCondition& c : conditions) {
       if (!applies(c, newton)) continue;
@@ -787,6 +825,7 @@ int run_stress_command(const StressCommandOptions& options) {
             run_stress(solver == "newton" ? newton : *networks[solver], motion, c, frames, suite);
         for (StressResult r : run) {
           r.blas_threads = blas_threads;
+          if (solver != "newton") r.model = model;
           if (!lines_path.empty()) {
             std::ofstream out(lines_path, std::ios::app);
             out << result_line(r) << "\n";

@@ -109,6 +109,8 @@ TEST(StepsCsv, RowsNameTheWorstEdgesOfEachStep) {
     // Newton lifts no free vertex (solver.lift_out_of_body is the network's).
     EXPECT_EQ(cells[column("free_lifted")], "0") << line;
     EXPECT_EQ(cells[column("max_free_lift_mm")], "0.000") << line;
+    EXPECT_EQ(cells[column("strain_limited_edges")], "0") << line;  // nor limits a stretch
+    EXPECT_EQ(cells[column("stretch_before_limit")], "0.00000") << line;
   }
   EXPECT_EQ(rows, 8);
   EXPECT_GT(compressed_rows, 0);

@@ -277,8 +277,27 @@ TEST(StressSuite, TheNetworkVariantsRunBesideThePlainOne) {
                                 results[0].guard_frames)),
             std::string::npos)
       << md;
+  // Each line names the model, and so does the Markdown report.
+  for (const StressResult& r : results) {
+    EXPECT_EQ(r.model, "models/default/model.safetensors");  // the command's default
+  }
+  EXPECT_EQ(md.rfind("Network: `" + results[0].model + "`.\n\n| garment |", 0), 0u) << md;
   // Again: the runs are in the results file, none runs twice.
   ASSERT_EQ(run_stress_command(o), 0);
+  EXPECT_EQ(count_lines(o.output + ".jsonl"), 3);
+  // Another model under the same prefix would be taken for this one: refused, both named.
+  save_model(testing::random_model(testing::small_network_config()),
+             s.dir.file("other.safetensors"));
+  o.weights = s.dir.file("other.safetensors");
+  try {
+    run_stress_command(o);
+    FAIL() << "another model's runs were resumed from this one's results";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("models/default/model.safetensors"), std::string::npos) << what;
+    EXPECT_NE(what.find("other.safetensors"), std::string::npos) << what;
+    EXPECT_NE(what.find("another --output"), std::string::npos) << what;
+  }
   EXPECT_EQ(count_lines(o.output + ".jsonl"), 3);
 }
 
@@ -338,6 +357,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   r.pin_lift_steps = 0;
   r.free_lift_steps = 12;
   r.weight = 0.98;
+  r.model = "models/default/model.safetensors";
   const StressResult back = parse_result_line(result_line(r));
   EXPECT_EQ(result_line(back), result_line(r));
   EXPECT_TRUE(std::isnan(back.energy_drift));
@@ -348,6 +368,7 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   EXPECT_EQ(back.pin_lift_steps, 0);
   EXPECT_EQ(back.free_lift_steps, 12);
   EXPECT_DOUBLE_EQ(back.weight, 0.98);
+  EXPECT_EQ(back.model, "models/default/model.safetensors");
   // A results file written before end_speed and the BLAS threads were recorded still resumes,
   // with NaN and -1 (unknown) there.
   nlohmann::json old_line = nlohmann::json::parse(result_line(r));
@@ -357,11 +378,13 @@ TEST(StressSuite, ResultLinesRoundTripWithNaN) {
   old_line.erase("substep_steps");
   old_line.erase("weight_n");
   old_line.erase("free_lift_steps");
+  old_line.erase("model");
   EXPECT_TRUE(std::isnan(parse_result_line(old_line.dump()).end_speed));
   EXPECT_EQ(parse_result_line(old_line.dump()).blas_threads, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).max_strain_step, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).substep_steps, -1);
   EXPECT_EQ(parse_result_line(old_line.dump()).free_lift_steps, -1);
+  EXPECT_EQ(parse_result_line(old_line.dump()).model, "");
   // Its weight from its drift in J and in mm, when there is one.
   old_line["energy_drift_j"] = 0.049;
   old_line["energy_drift_mm"] = 50.0;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -114,10 +115,11 @@ TEST(HoodSim, WritesOneGarmentMessagePerInputFrameWithTheInputStamps) {
   EXPECT_EQ(read_garment_bag(out).size(), 7u);
 }
 
-// --steps-csv on a URDF body: the cloth, dropped 1 cm onto a plate that rises 1 cm, lies on it:
-// its most stretched edge is reported next to the link `plate`, within a few mm outside it.
-TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
-  const testing::TempDir dir;
+// A 6 x 6 cloth (4 cm spacing) at z = 0 over a 40 cm plate whose top face is at z = -1 cm and
+// rises by `rise_per_frame` m a frame for 10 frames (joint `lift` of plate.urdf), then stays; 30
+// frames at 30 Hz. Returns the scene file's path in `dir`, solved by `solver` (a YAML map).
+std::string write_plate_scene(const testing::TempDir& dir, double rise_per_frame,
+                              const std::string& solver) {
   dir.write("plate.urdf",
             "<robot name=\"plate\">\n"
             "  <link name=\"base\"><collision><origin xyz=\"0 0 -1\"/>"
@@ -134,17 +136,24 @@ TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
   motion.joint_names = {"lift"};
   for (int i = 0; i < 30; ++i) {
     motion.times.push_back(i / 30.0);
-    motion.positions.push_back(Eigen::VectorXd::Constant(1, std::min(i, 10) * 0.001));
+    motion.positions.push_back(Eigen::VectorXd::Constant(1, std::min(i, 10) * rise_per_frame));
     motion.root_poses.push_back(Isometry::Identity());
   }
   write_joint_motion_bag(dir.file("lift.bag"), motion, "/joint_states", "world", "base");
   save_mesh(testing::grid_mesh(6, 6, 0.04), dir.file("cloth.obj"));
-  const std::string scene =
-      dir.write("scene.yaml",
-                "name: plate\n"
-                "body: {type: urdf, urdf: plate.urdf, motion: lift.bag, root_frame: base}\n"
-                "garments:\n  - {name: cloth, mesh: cloth.obj}\n"
-                "solver: {type: newton}\n");
+  return dir.write("scene.yaml",
+                   "name: plate\n"
+                   "body: {type: urdf, urdf: plate.urdf, motion: lift.bag, root_frame: base}\n"
+                   "garments:\n  - {name: cloth, mesh: cloth.obj}\n"
+                   "solver: " +
+                       solver + "\n");
+}
+
+// --steps-csv on a URDF body: the cloth, dropped 1 cm onto a plate that rises 1 cm, lies on it:
+// its most stretched edge is reported next to the link `plate`, within a few mm outside it.
+TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
+  const testing::TempDir dir;
+  const std::string scene = write_plate_scene(dir, 0.001, "{type: newton}");
   const std::string steps = dir.file("steps.csv"), log = dir.file("run.log");
   ASSERT_EQ(wait_exit(testing::spawn(
                 kHoodSim, {scene, "--no-progress", "-o", dir.file("out.bag"), "--steps-csv", steps},
@@ -190,6 +199,71 @@ TEST(HoodSim, StepsCsvNamesTheBodyLinkUnderTheCloth) {
   }
   EXPECT_EQ(rows, 29);
   EXPECT_GT(compressed_rows, 0);
+}
+
+// The network solver with its step corrections (solver.strain_limit, solver.lift_out_of_body), on
+// the shipped model: the plate rises 5 mm a frame under the cloth. The summary and the printed
+// solver line say that they ran and how often they acted, and the published steps keep within
+// them: the limit alone bounds the stretch; with the lift, which has the last word, nothing is
+// inside the plate.
+TEST(HoodSim, NetworkSummaryCountsTheCorrectedSteps) {
+  const auto run = [](const std::string& corrections, std::string* printed, std::string* steps) {
+    const testing::TempDir dir;
+    const std::string scene = write_plate_scene(dir, 0.005,
+                                                "{type: network, weights: " HOOD_SOURCE_DIR
+                                                "/models/default/model.safetensors, threads: 1, " +
+                                                    corrections + "}");
+    const std::string summary = dir.file("out.json"), log = dir.file("run.log");
+    const std::string csv = dir.file("steps.csv");
+    const int rc = wait_exit(testing::spawn(
+        kHoodSim,
+        {scene, "--no-progress", "-o", dir.file("out.bag"), "-s", summary, "--steps-csv", csv},
+        log));
+    *printed = slurp(log);
+    *steps = slurp(csv);
+    EXPECT_EQ(rc, 0) << *printed;
+    return nlohmann::json::parse(slurp(summary));
+  };
+  std::string printed, steps;
+  const nlohmann::json limited =
+      run("strain_limit: 0.02, strain_limit_iterations: 200", &printed, &steps);
+  EXPECT_NE(printed.find("edges stretched past 2% shortened to it"), std::string::npos) << printed;
+  EXPECT_EQ(printed.find("lifted out"), std::string::npos) << printed;
+  EXPECT_EQ(limited.at("strain_limit"), 0.02);
+  EXPECT_EQ(limited.at("lift_out_of_body"), false);
+  const nlohmann::json& cloth = limited.at("garments").at("cloth");
+  EXPECT_EQ(cloth.at("steps"), 29);
+  EXPECT_EQ(cloth.at("nan_steps"), 0);
+  EXPECT_GT(cloth.at("strain_limit_steps").get<int>(), 0) << cloth.dump(2);
+  EXPECT_GT(cloth.at("max_stretch_before_limit").get<double>(), 0.05) << cloth.dump(2);
+  EXPECT_LT(cloth.at("max_edge_stretch").get<double>(), 0.021) << cloth.dump(2);
+  EXPECT_EQ(cloth.at("free_lift_steps"), 0) << cloth.dump(2);
+  // The steps CSV: each step's count of shortened edges and its stretch before the limit.
+  std::istringstream csv(steps);
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_NE(header.find(",strain_limited_edges,stretch_before_limit"), std::string::npos) << header;
+  int limited_rows = 0;
+  while (std::getline(csv, line)) {
+    const auto last = line.rfind(','), before = line.rfind(',', last - 1);
+    const int edges = std::stoi(line.substr(before + 1, last - before - 1));
+    const double stretch_before = std::stod(line.substr(last + 1));
+    if (edges > 0) {
+      ++limited_rows;
+      EXPECT_GT(stretch_before, 0.02) << line;
+    }
+  }
+  EXPECT_EQ(limited_rows, cloth.at("strain_limit_steps").get<int>());
+
+  const nlohmann::json both = run(
+      "strain_limit: 0.02, strain_limit_iterations: 200, lift_out_of_body: true", &printed, &steps);
+  EXPECT_NE(printed.find("free vertices inside the body lifted out"), std::string::npos) << printed;
+  EXPECT_EQ(both.at("lift_out_of_body"), true);
+  const nlohmann::json& lifted = both.at("garments").at("cloth");
+  EXPECT_EQ(lifted.at("nan_steps"), 0);
+  EXPECT_GT(lifted.at("strain_limit_steps").get<int>(), 0) << lifted.dump(2);
+  EXPECT_GT(lifted.at("free_lift_steps").get<int>(), 0) << lifted.dump(2);
+  EXPECT_EQ(lifted.at("max_free_penetration_m"), 0.0) << lifted.dump(2);
 }
 
 // Starts a long run over `out`, waits until its partial bag holds at least one flushed chunk

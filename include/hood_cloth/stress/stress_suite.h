@@ -76,6 +76,10 @@ struct StressOptions {
 /// One garment of one scene under one condition with one solver.
 struct StressResult {
   std::string scene, motion, garment, condition, solver;
+  /// The network's weights file, relative to the package's root when under it (as
+  /// run_stress_command records it; a resumed run refuses lines of another model). Empty for
+  /// Newton and in a results line written before it was recorded.
+  std::string model;
   int vertices = 0;
   int requested_frames = 0;  ///< the motion frames asked for (the run's key with the names)
   double dt = 0;             ///< s
