@@ -168,6 +168,8 @@ foreach(src ${bench_sources})
   target_compile_definitions(${bench} PRIVATE HOOD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(bench STREQUAL "bench_engine")  # compares the engine with libtorch's NetworkPredictor
     target_link_libraries(${bench} PRIVATE hood_cloth_train)
+  elseif(bench STREQUAL "bench_corrections")  # plays the scenes' motion bags (SceneMotion)
+    target_link_libraries(${bench} PRIVATE hood_cloth_ros)
   endif()
   add_dependencies(benchmarks ${bench})
 endforeach()

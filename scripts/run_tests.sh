@@ -11,6 +11,7 @@ source "${here}/env.sh"
 bash "${here}/check_format.sh"
 bash "${here}/build.sh"
 bash "${here}/build.sh" tests
+bash "${here}/build.sh" benchmarks  # built, not run: a benchmark that no longer compiles fails here
 cd "${HOOD_WS}/build"
 # ctest judges the results (catkin_make run_tests exits 0 even when tests fail).
 ctest --output-on-failure -j"${HOOD_TEST_JOBS:-2}" "$@"
