@@ -136,6 +136,14 @@ void ClothNode::Impl::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
       }
       status.add(name_g + ": network steps replaced by Newton",
                  g < state.fallback_steps.size() ? state.fallback_steps[g] : 0);
+      // The step corrections (~tuning strain_limit, lift_out_of_body), last step.
+      if (model.config.network.strain_limit > 0) {
+        status.add(name_g + ": edges shortened by the strain limit (last step)",
+                   r.strain_limited_edges);
+      }
+      if (model.config.network.lift_out_of_body) {
+        status.add(name_g + ": vertices lifted out of the body (last step)", r.free_lifted);
+      }
       if (r.fallback) {
         fell_back +=
             fmt::format("{}{} ({})", fell_back.empty() ? "" : ", ", name_g, r.fallback_reason);
@@ -190,8 +198,13 @@ std::string ClothNode::Impl::solver_description() const {
                        model.config.network.precision);
   }
   const EngineStats& engine_stats = sim->engine()->stats();
-  return fmt::format("network ({}, {} engine thread(s), {} kernels)", model.config.network.weights,
-                     engine_stats.threads, describe_kernels(engine_stats));
+  const NetworkSolverConfig& network = model.config.network;
+  return fmt::format("network ({}, {} engine thread(s), {} kernels{}{})", network.weights,
+                     engine_stats.threads, describe_kernels(engine_stats),
+                     network.strain_limit > 0
+                         ? fmt::format(", strain limit {:g}%", 100 * network.strain_limit)
+                         : "",
+                     network.lift_out_of_body ? ", lift out of the body" : "");
 }
 
 }  // namespace hood_cloth

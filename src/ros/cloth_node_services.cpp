@@ -57,6 +57,8 @@ void ClothNode::Impl::setup_services() {
   scene.absolute_tolerance = n.absolute_tolerance;
   scene.max_line_search = n.max_line_search;
   scene.exact_hessian_first = n.exact_hessian_first;
+  scene.strain_limit = model.config.network.strain_limit;
+  scene.lift_out_of_body = model.config.network.lift_out_of_body;
   ClothConfig start = scene;
   ClothConfig on_server = ClothConfig::__getDefault__();
   on_server.__fromServer__(tnh);
@@ -77,6 +79,8 @@ void ClothNode::Impl::setup_services() {
   keep("absolute_tolerance", start.absolute_tolerance, on_server.absolute_tolerance);
   keep("max_line_search", start.max_line_search, on_server.max_line_search);
   keep("exact_hessian_first", start.exact_hessian_first, on_server.exact_hessian_first);
+  keep("strain_limit", start.strain_limit, on_server.strain_limit);
+  keep("lift_out_of_body", start.lift_out_of_body, on_server.lift_out_of_body);
   tuning = scene;
   reconfigure->updateConfig(start);
   reconfigure->setCallback(
@@ -362,6 +366,18 @@ void ClothNode::Impl::on_reconfigure(ClothConfig& config, uint32_t /*level*/) {
       config.max_line_search = was.max_line_search;
       config.exact_hessian_first = was.exact_hessian_first;
     }
+  }
+  // The network's step corrections, read by every step: nothing to rebuild.
+  NetworkSolverConfig& network = model.config.network;
+  if (config.strain_limit != network.strain_limit ||
+      config.lift_out_of_body != network.lift_out_of_body) {
+    network.strain_limit = config.strain_limit;  // dynamic_reconfigure keeps it in [0, 10]
+    network.lift_out_of_body = config.lift_out_of_body;
+    ROS_INFO("%s: ~tuning: network step corrections: strain limit %s, lift out of the body %s%s",
+             name.c_str(),
+             network.strain_limit > 0 ? fmt::format("{:g}", network.strain_limit).c_str() : "off",
+             network.lift_out_of_body ? "on" : "off",
+             model.network ? "" : " (no effect: the Newton solver runs)");
   }
   if (changed) {
     rebuild_simulator();

@@ -2,9 +2,11 @@
 // (test/common/random_model.h; no trained model needed). The model file is written here, so the
 // node runs in this process (the same ClothNode class the cloth_node executable runs): the flag
 // scene (test/rostest/data/flag_scene.yaml) driven by joint states on its own topic, answered
-// with one mesh per input frame at the input's stamp; the diagnostics name the solver; bad
-// weights fail at start-up naming the parameter and the file.
+// with one mesh per input frame at the input's stamp; the diagnostics name the solver; the step
+// corrections are turned on at run time through ~tuning; bad weights fail at start-up naming the
+// parameter and the file.
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <dynamic_reconfigure/Reconfigure.h>
 #include <gtest/gtest.h>
 #include <hood_cloth/GarmentMesh.h>
 #include <ros/ros.h>
@@ -162,6 +164,130 @@ TEST_F(NetworkNode, PublishesAMeshPerInputFrame) {
   // The random network's steps stretch the flag beyond the guard's bound: the node published
   // Newton's steps instead, and says so.
   EXPECT_GT(fallbacks, 0);
+}
+
+// ~tuning's strain_limit and lift_out_of_body turn on the network's step corrections while the
+// node runs: the configuration applied holds them, the diagnostics name them in the solver and
+// count the edges the limit shortened, and the random network's steps, which stretch the flag
+// past the guard's bound (Newton replaces them above), are published without Newton once the
+// limit holds them at 20%.
+TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
+  auto p = params();
+  p["body/joint_states_topic"] = XmlRpc::XmlRpcValue("/tune/joint_states");
+  p["output/namespace"] = XmlRpc::XmlRpcValue("tune_cloth");
+  p["diagnostic_period"] = XmlRpc::XmlRpcValue(0.1);
+  set_params("/cloth_tune", p);
+  ros::NodeHandle nh;
+  std::mutex mutex;
+  std::map<uint64_t, GarmentMesh::ConstPtr> meshes;
+  std::map<std::string, std::string> diagnostics;  // the latest value of each key
+  ros::Subscriber mesh_sub =
+      nh.subscribe<GarmentMesh>("/tune_cloth/flag/mesh", 100, [&](const GarmentMesh::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        meshes[m->header.stamp.toNSec()] = m;
+      });
+  ros::Subscriber diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 10, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const auto& st : m->status) {
+          if (st.name.rfind("cloth_tune: ", 0) != 0) continue;
+          for (const auto& kv : st.values) diagnostics[kv.key] = kv.value;
+        }
+      });
+  ros::Publisher js_pub = nh.advertise<sensor_msgs::JointState>("/tune/joint_states", 100);
+  ClothNode node(nh, ros::NodeHandle("/cloth_tune"), "/cloth_tune");
+  ASSERT_TRUE(wait_for([&] { return js_pub.getNumSubscribers() > 0; }, 30.0));
+  double t = 2000.0;
+  // Publishes `frames` joint states and waits for each one's mesh.
+  const auto play = [&](int frames) {
+    for (int k = 0; k < frames; ++k, t += kDt) {
+      sensor_msgs::JointState js;
+      js.header.stamp = ros::Time(t);
+      js.name = {"arm_joint"};
+      js.position = {0.3 * std::sin(2.0 * (t - 2000.0))};
+      js_pub.publish(js);
+      const uint64_t key = ros::Time(t).toNSec();
+      ASSERT_TRUE(wait_for(
+          [&] {
+            std::lock_guard<std::mutex> lock(mutex);
+            return meshes.count(key) > 0;
+          },
+          20.0))
+          << "no mesh for the body frame at " << t << " s";
+    }
+  };
+  // The latest diagnostics value of `key` once `ready` holds for them; "" when it never does.
+  const auto diagnostic =
+      [&](const std::string& key,
+          const std::function<bool(const std::map<std::string, std::string>&)>& ready) {
+        std::string value;
+        wait_for(
+            [&] {
+              std::lock_guard<std::mutex> lock(mutex);
+              if (!ready(diagnostics)) return false;
+              const auto it = diagnostics.find(key);
+              value = it == diagnostics.end() ? "" : it->second;
+              return true;
+            },
+            10.0);
+        return value;
+      };
+  const std::string replaced = "flag: network steps replaced by Newton";
+  const std::string shortened = "flag: edges shortened by the strain limit (last step)";
+  play(10);
+  const std::string before =
+      diagnostic(replaced, [&](const auto& d) { return d.count(replaced) > 0; });
+  ASSERT_FALSE(before.empty());
+  EXPECT_GT(std::stol(before), 0);  // the plain random network's steps
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(diagnostics.count(shortened), 0u);
+  }
+
+  ros::ServiceClient tuning =
+      nh.serviceClient<dynamic_reconfigure::Reconfigure>("/cloth_tune/tuning/set_parameters");
+  ASSERT_TRUE(tuning.waitForExistence(ros::Duration(10.0)));
+  dynamic_reconfigure::Reconfigure srv;
+  dynamic_reconfigure::DoubleParameter limit;
+  limit.name = "strain_limit";
+  limit.value = 0.2;
+  srv.request.config.doubles.push_back(limit);
+  dynamic_reconfigure::BoolParameter lift;
+  lift.name = "lift_out_of_body";
+  lift.value = true;
+  srv.request.config.bools.push_back(lift);
+  ASSERT_TRUE(tuning.call(srv));
+  bool limit_applied = false, lift_applied = false;
+  for (const auto& d : srv.response.config.doubles)
+    limit_applied = limit_applied || (d.name == "strain_limit" && d.value == 0.2);
+  for (const auto& b : srv.response.config.bools)
+    lift_applied = lift_applied || (b.name == "lift_out_of_body" && b.value);
+  EXPECT_TRUE(limit_applied);
+  EXPECT_TRUE(lift_applied);
+
+  const auto corrected = [&](const std::map<std::string, std::string>& d) {
+    const auto solver = d.find("solver");
+    return solver != d.end() && solver->second.find("strain limit 20%") != std::string::npos &&
+           d.count(shortened) > 0;
+  };
+  play(1);
+  const std::string at_switch = diagnostic(replaced, corrected);
+  ASSERT_FALSE(at_switch.empty()) << "the diagnostics never showed the corrections";
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_NE(diagnostics.at("solver").find(", lift out of the body"), std::string::npos)
+        << diagnostics.at("solver");
+  }
+  play(15);
+  long most_shortened = 0;
+  const std::string after = diagnostic(replaced, [&](const auto& d) {
+    if (!corrected(d)) return false;
+    most_shortened = std::max(most_shortened, std::stol(d.at(shortened)));
+    return most_shortened > 0;
+  });
+  EXPECT_GT(most_shortened, 0) << "the limit never shortened an edge of the random network's steps";
+  ASSERT_FALSE(after.empty());
+  EXPECT_EQ(std::stol(after), std::stol(at_switch)) << "Newton still replaced corrected steps";
 }
 
 TEST_F(NetworkNode, BadWeightsFailAtStartUp) {
