@@ -42,6 +42,20 @@ bool wait_for(const std::function<bool()>& done, double seconds) {
   return done();
 }
 
+// Publishes the arm's joint state `angle` (rad) at stamp t (s) on `pub` and waits until
+// `has_mesh(stamp in ns)` holds: the node's answer to that body frame.
+::testing::AssertionResult answered(const ros::Publisher& pub, double t, double angle,
+                                    const std::function<bool(uint64_t)>& has_mesh) {
+  sensor_msgs::JointState js;
+  js.header.stamp = ros::Time(t);
+  js.name = {"arm_joint"};
+  js.position = {angle};
+  pub.publish(js);
+  const uint64_t key = ros::Time(t).toNSec();
+  if (wait_for([&] { return has_mesh(key); }, 20.0)) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "no mesh for the body frame at " << t << " s";
+}
+
 // Sets the parameters of a node in private namespace `ns` (cleared first).
 void set_params(const std::string& ns, const std::map<std::string, XmlRpc::XmlRpcValue>& params) {
   ros::NodeHandle pnh(ns);
@@ -117,21 +131,12 @@ TEST_F(NetworkNode, PublishesAMeshPerInputFrame) {
   const TriMesh rest = load_mesh(std::string(HOOD_SOURCE_DIR) + "/test/rostest/data/flag.obj");
   constexpr int kFrames = 20;
   const double t0 = 1000.0;
+  const auto has_mesh = [&](uint64_t stamp) {
+    std::lock_guard<std::mutex> lock(mutex);
+    return meshes.count(stamp) > 0;
+  };
   for (int k = 0; k < kFrames; ++k) {
-    const double t = t0 + k * kDt;
-    sensor_msgs::JointState js;
-    js.header.stamp = ros::Time(t);
-    js.name = {"arm_joint"};
-    js.position = {0.3 * std::sin(2.0 * k * kDt)};
-    js_pub.publish(js);
-    const uint64_t key = ros::Time(t).toNSec();
-    ASSERT_TRUE(wait_for(
-        [&] {
-          std::lock_guard<std::mutex> lock(mutex);
-          return meshes.count(key) > 0;
-        },
-        20.0))
-        << "no mesh for the body frame at " << t << " s";
+    ASSERT_TRUE(answered(js_pub, t0 + k * kDt, 0.3 * std::sin(2.0 * k * kDt), has_mesh));
   }
   {
     std::lock_guard<std::mutex> lock(mutex);
@@ -199,21 +204,13 @@ TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
   ASSERT_TRUE(wait_for([&] { return js_pub.getNumSubscribers() > 0; }, 30.0));
   double t = 2000.0;
   // Publishes `frames` joint states and waits for each one's mesh.
+  const auto has_mesh = [&](uint64_t stamp) {
+    std::lock_guard<std::mutex> lock(mutex);
+    return meshes.count(stamp) > 0;
+  };
   const auto play = [&](int frames) {
     for (int k = 0; k < frames; ++k, t += kDt) {
-      sensor_msgs::JointState js;
-      js.header.stamp = ros::Time(t);
-      js.name = {"arm_joint"};
-      js.position = {0.3 * std::sin(2.0 * (t - 2000.0))};
-      js_pub.publish(js);
-      const uint64_t key = ros::Time(t).toNSec();
-      ASSERT_TRUE(wait_for(
-          [&] {
-            std::lock_guard<std::mutex> lock(mutex);
-            return meshes.count(key) > 0;
-          },
-          20.0))
-          << "no mesh for the body frame at " << t << " s";
+      ASSERT_TRUE(answered(js_pub, t, 0.3 * std::sin(2.0 * (t - 2000.0)), has_mesh));
     }
   };
   // The latest diagnostics value of `key` once `ready` holds for them; "" when it never does.
