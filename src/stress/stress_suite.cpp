@@ -774,15 +774,17 @@ int run_stress_command(const StressCommandOptions& options) {
     const SceneModel newton = SceneModel::build(config);
     // The network's scenes, built when first needed: plain and line-searched.
     std::map<std::string, std::unique_ptr<SceneModel>> networks;
-    // The model those runs use. Lines of another model under the same prefix would be taken for
-    // its runs (and skipped as done) and tabulated with them: refused.
+    // The scene on the network solver with the model its runs use, resolved once; each variant
+    // adds its corrections. Lines of another model under the same prefix would be taken for its
+    // runs (and skipped as done) and tabulated with them: refused.
+    std::optional<SceneConfig> network_base;
     std::string model;
     if (std::any_of(options.solvers.begin(), options.solvers.end(),
                     [](const std::string& solver) { return solver != "newton"; })) {
-      SceneConfig net = config;
-      override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
-                      "hood_stress --weights");
-      model = model_name(net.network.weights);
+      network_base = config;
+      override_solver(*network_base, "network", options.weights,
+                      std::filesystem::current_path().string(), "hood_stress --weights");
+      model = model_name(network_base->network.weights);
       for (const StressResult& earlier : results) {
         if (earlier.scene == config.name && !earlier.model.empty() && earlier.model != model) {
           throw Error(
@@ -801,15 +803,14 @@ int run_stress_command(const StressCommandOptions& options) {
           continue;
         }
         if (solver != "newton" && !networks[solver]) {
-          SceneConfig net = config;
+          SceneConfig net = *network_base;
           net.network.threads = options.threads;
           net.network.line_search = solver.find("+ls") != std::string::npos;
           net.network.lift_out_of_body = solver.find("+lift") != std::string::npos;
           if (solver.find("+limit") != std::string::npos) {
             net.network.strain_limit = options.strain_limit;
           }
-          override_solver(net, "network", options.weights, std::filesystem::current_path().string(),
-                          "hood_stress --weights");
+          net.validate();
           networks[solver] = std::make_unique<SceneModel>(SceneModel::build(net));
         }
         StressOptions suite = options.suite;
