@@ -6,7 +6,8 @@ solver: newton             # newton (exact implicit reference) | network (traine
 weights: ""                # network: the .safetensors model, path or package:// URI ("" = the
                            # scene's solver.weights); checked at start-up
 threads: -1                # network: engine threads (0 = one per core, -1 = the scene's solver.threads)
-# tuning:                  # dynamic_reconfigure's start values (cfg/Cloth.cfg), e.g. for the network:
+# tuning:                  # dynamic_reconfigure's start values (cfg/Cloth.cfg; unknown knobs and
+#                          # values out of range are an error), e.g. for the network:
 #   strain_limit: 0.2      #   edges its step stretches past 20% shortened to it (0 = off)
 #   lift_out_of_body: true #   free vertices its step leaves inside the body moved out
 

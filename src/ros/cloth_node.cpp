@@ -131,10 +131,6 @@ ClothNode::Impl::Impl(ros::NodeHandle nh_in, ros::NodeHandle pnh_in, const std::
   params = NodeParams::from_xmlrpc(ns, pnh.getNamespace());
   load_body_and_model();
   update_required_frames();
-  if (params.max_gap <= model.config.dt) {
-    throw ParamError(fmt::format("{}/time/max_gap: {} s must exceed the scene's dt ({} s)",
-                                 pnh.getNamespace(), params.max_gap, model.config.dt));
-  }
 
   sim = std::make_unique<Simulator>(model);
   sim->reset(state);
@@ -185,38 +181,8 @@ void ClothNode::Impl::load_body_and_model() {
   if (const std::string own = ros::package::getPath("hood_cloth"); !own.empty()) {
     packages["hood_cloth"] = own;
   }
-  std::string scene_path;
-  try {
-    scene_path = ResourceResolver(fs::current_path().string(), packages).resolve(params.scene);
-  } catch (const Error& e) {
-    throw ParamError(fmt::format("{}/scene: {}", where, e.what()));
-  }
-  SceneConfig config = SceneConfig::load(scene_path);
-
-  // The solver: the node's parameters override the scene's solver.type and solver.weights
-  // (weights resolve like the scene parameter: package:// or against the working directory).
-  try {
-    override_solver(config, params.solver, params.weights, fs::current_path().string(),
-                    fmt::format("{}/solver, {}/weights", where, where));
-  } catch (const SceneError& e) {
-    throw ParamError(e.what());
-  }
-  if (params.threads >= 0) config.network.threads = params.threads;
-
-  const std::string& type = config.body.type;
-  input = params.body_input_auto ? (type == "urdf"            ? BodyInput::kJointStates
-                                    : type == "mesh_sequence" ? BodyInput::kBodyMesh
-                                                              : BodyInput::kTf)
-                                 : params.body_input;
-  const bool compatible = (input == BodyInput::kJointStates && type == "urdf") ||
-                          (input == BodyInput::kBodyMesh && type != "urdf") ||
-                          (input == BodyInput::kTf && type == "none");
-  if (!compatible) {
-    throw ParamError(fmt::format(
-        "{}/body/input: '{}' does not fit the scene {} whose body.type is '{}' (joint_states "
-        "needs a urdf body, body_mesh a mesh_sequence or none, tf none)",
-        where, to_string(input), scene_path, type));
-  }
+  SceneConfig config = load_node_scene(params, fs::current_path().string(), packages, where);
+  input = node_body_input(params, config, where);
 
   world_frame = params.world_frame.empty() ? config.body.world_frame : params.world_frame;
   if (input == BodyInput::kJointStates) {
@@ -266,7 +232,7 @@ void ClothNode::Impl::load_body_and_model() {
             fmt::format("{}/body/trigger_frame: tf input needs a frame whose "
                         "transforms are the body frames, and the scene {} has no "
                         "frames",
-                        where, scene_path));
+                        where, config.path));
       }
       input_topic = "/tf";
       input_description = fmt::format("tf (a body frame per transform of '{}')", trigger_frame);

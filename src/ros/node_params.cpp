@@ -1,9 +1,13 @@
 #include "hood_cloth/ros/node_params.h"
 
 #include <fmt/format.h>
+#include <hood_cloth/ClothConfig.h>
 
+#include <boost/any.hpp>
 #include <cmath>
 #include <set>
+
+#include "hood_cloth/body/resource.h"
 
 namespace hood_cloth {
 namespace {
@@ -105,6 +109,34 @@ class Section {
   std::string where_;
 };
 
+// ~tuning is read by dynamic_reconfigure, which ignores a misspelt knob and clamps an
+// out-of-range one without a word; the node checks the start values against cfg/Cloth.cfg first.
+void check_tuning(const Section& top) {
+  const auto& knobs = ClothConfig::__getParamDescriptions__();
+  std::set<std::string> names;
+  for (const auto& d : knobs) names.insert(d->name);
+  const Section tuning = top.sub("tuning", names);
+  for (const auto& d : knobs) {
+    if (!tuning.find(d->name)) continue;
+    boost::any lo, hi;
+    d->getValue(ClothConfig::__getMin__(), lo);
+    d->getValue(ClothConfig::__getMax__(), hi);
+    if (d->type == "double") {
+      double v = 0.0;
+      tuning.read(d->name, v, boost::any_cast<double>(lo), boost::any_cast<double>(hi));
+    } else if (d->type == "int") {
+      int v = 0;
+      tuning.read(d->name, v, boost::any_cast<int>(lo), boost::any_cast<int>(hi));
+    } else if (d->type == "bool") {
+      bool v = false;
+      tuning.read(d->name, v);
+    } else {
+      std::string v;
+      tuning.read(d->name, v);
+    }
+  }
+}
+
 }  // namespace
 
 const char* to_string(BodyInput input) {
@@ -123,6 +155,7 @@ NodeParams NodeParams::from_xmlrpc(const XmlRpc::XmlRpcValue& ns, const std::str
   NodeParams p;
   const Section top(ns, where, {"scene", "solver", "weights", "threads", "body", "time", "output"},
                     {"tuning", "diagnostic_period"});
+  check_tuning(top);
   top.read("scene", p.scene);
   if (p.scene.empty()) top.fail("scene", "required: the scene YAML (path or package:// URI)");
   top.read("solver", p.solver);
@@ -180,6 +213,49 @@ NodeParams NodeParams::from_xmlrpc(const XmlRpc::XmlRpcValue& ns, const std::str
   out.read("strain_color_max", p.strain_color_max, 1e-6, 100.0);
   out.read("lazy_subscribe", p.lazy_subscribe);
   return p;
+}
+
+SceneConfig load_node_scene(const NodeParams& params, const std::string& base_dir,
+                            const std::map<std::string, std::string>& packages,
+                            const std::string& where) {
+  std::string scene_path;
+  try {
+    scene_path = ResourceResolver(base_dir, packages).resolve(params.scene);
+  } catch (const Error& e) {
+    throw ParamError(fmt::format("{}/scene: {}", where, e.what()));
+  }
+  SceneConfig config = SceneConfig::load(scene_path);
+  try {
+    override_solver(config, params.solver, params.weights, base_dir,
+                    fmt::format("{}/solver, {}/weights", where, where));
+  } catch (const SceneError& e) {
+    throw ParamError(e.what());
+  }
+  if (params.threads >= 0) config.network.threads = params.threads;
+  if (params.max_gap <= config.dt) {
+    throw ParamError(fmt::format("{}/time/max_gap: {} s must exceed the dt of the scene {} ({} s)",
+                                 where, params.max_gap, scene_path, config.dt));
+  }
+  return config;
+}
+
+BodyInput node_body_input(const NodeParams& params, const SceneConfig& config,
+                          const std::string& where) {
+  const std::string& type = config.body.type;
+  const BodyInput input = params.body_input_auto ? (type == "urdf" ? BodyInput::kJointStates
+                                                    : type == "mesh_sequence" ? BodyInput::kBodyMesh
+                                                                              : BodyInput::kTf)
+                                                 : params.body_input;
+  const bool compatible = (input == BodyInput::kJointStates && type == "urdf") ||
+                          (input == BodyInput::kBodyMesh && type != "urdf") ||
+                          (input == BodyInput::kTf && type == "none");
+  if (!compatible) {
+    throw ParamError(fmt::format(
+        "{}/body/input: '{}' does not fit the scene {} whose body.type is '{}' (joint_states "
+        "needs a urdf body, body_mesh a mesh_sequence or none, tf none)",
+        where, to_string(input), config.path, type));
+  }
+  return input;
 }
 
 }  // namespace hood_cloth

@@ -64,7 +64,7 @@ TEST(NodeParams, ReadsEverySection) {
   v["output"]["namespace"] = "cloth";
   v["output"]["points"] = false;
   v["output"]["strain_color_max"] = 0.05;
-  v["tuning"]["lame_mu"] = 1000.0;  // dynamic_reconfigure's: skipped
+  v["tuning"]["lame_mu"] = 1000.0;  // dynamic_reconfigure's: checked, not read
   v["diagnostic_period"] = 2.0;     // diagnostic_updater's: skipped
   const NodeParams p = NodeParams::from_xmlrpc(v, "/cloth_node");
   EXPECT_EQ(p.solver, "newton");
@@ -114,6 +114,47 @@ TEST(NodeParams, ErrorsNameTheParameter) {
   XmlRpc::XmlRpcValue section = minimal();
   section["output"] = 3;
   EXPECT_NE(error_of(section).find("/cloth_node/output: expected a mapping"), std::string::npos);
+}
+
+// dynamic_reconfigure would ignore a misspelt knob and clamp an out-of-range one silently.
+TEST(NodeParams, TuningStartValuesAreCheckedAgainstTheKnobs) {
+  XmlRpc::XmlRpcValue good = minimal();
+  good["tuning"]["strain_limit"] = 0.2;
+  good["tuning"]["lift_out_of_body"] = true;
+  good["tuning"]["max_iterations"] = 20;
+  good["tuning"]["gravity"] = 10;  // an integer for a number
+  good["tuning"]["material_garment"] = "skirt";
+  EXPECT_EQ(error_of(good), "");
+
+  XmlRpc::XmlRpcValue typo = minimal();
+  typo["tuning"]["strain_limt"] = 0.2;
+  EXPECT_NE(error_of(typo).find("/cloth_node/tuning/strain_limt: unknown parameter (known here: "),
+            std::string::npos)
+      << error_of(typo);
+  EXPECT_NE(error_of(typo).find("strain_limit"), std::string::npos) << error_of(typo);
+
+  XmlRpc::XmlRpcValue range = minimal();
+  range["tuning"]["strain_limit"] = 12.0;
+  EXPECT_NE(error_of(range).find("/cloth_node/tuning/strain_limit: 12 is not in [0, 10]"),
+            std::string::npos)
+      << error_of(range);
+  range["tuning"]["strain_limit"] = 0.2;
+  range["tuning"]["max_iterations"] = 0;
+  EXPECT_NE(error_of(range).find("/cloth_node/tuning/max_iterations: 0 is not in [1, 500]"),
+            std::string::npos)
+      << error_of(range);
+
+  XmlRpc::XmlRpcValue type = minimal();
+  type["tuning"]["lift_out_of_body"] = "yes";
+  EXPECT_NE(
+      error_of(type).find("/cloth_node/tuning/lift_out_of_body: expected a boolean, got a string"),
+      std::string::npos)
+      << error_of(type);
+
+  XmlRpc::XmlRpcValue section = minimal();
+  section["tuning"] = 1.0;
+  EXPECT_NE(error_of(section).find("/cloth_node/tuning: expected a mapping"), std::string::npos)
+      << error_of(section);
 }
 
 }  // namespace

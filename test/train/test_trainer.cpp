@@ -62,6 +62,30 @@ TEST(TrainConfig, DefaultFileLoadsAndRoundTrips) {
   EXPECT_EQ(again.network.to_json(), c.network.to_json());
 }
 
+// Every recipe of config/train loads, and each shipped model under models/<recipe>/ was trained
+// by that recipe as it reads today: the configuration stored in the weights file is the recipe's.
+TEST(TrainConfig, EveryRecipeLoadsAndItsShippedModelWasTrainedByIt) {
+  namespace fs = std::filesystem;
+  int recipes = 0, models = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(HOOD_SOURCE_DIR) / "config" / "train")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().string());
+    const TrainConfig recipe = TrainConfig::load(e.path().string());
+    ++recipes;
+    const fs::path weights =
+        fs::path(HOOD_SOURCE_DIR) / "models" / e.path().stem() / "model.safetensors";
+    if (!fs::exists(weights)) continue;
+    const ModelData model = load_model(weights.string());
+    ASSERT_TRUE(model.metadata.count("trainer.config")) << weights;
+    const TrainConfig trained = TrainConfig::parse(model.metadata.at("trainer.config"), "model");
+    EXPECT_EQ(trained.to_yaml(), recipe.to_yaml()) << weights;
+    EXPECT_EQ(model.config.to_json(), recipe.network.to_json()) << weights;
+    ++models;
+  }
+  EXPECT_GE(recipes, 5);
+  EXPECT_GE(models, 15);
+}
+
 TEST(TrainConfig, JacobiStepFeatureTakesTheTrainingsPhysics) {
   const TrainConfig c = TrainConfig::parse(
       "network: {jacobi_step_feature: true}\nphysics: {thickness: 6.0e-4, gravity: 9.7}\n", "j");

@@ -4,9 +4,11 @@
 
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include <map>
 #include <string>
 
 #include "hood_cloth/core/types.h"
+#include "hood_cloth/sim/scene_config.h"
 
 namespace hood_cloth {
 
@@ -61,9 +63,27 @@ struct NodeParams {
 
   /// Reads the private namespace's parameters (a struct, as ros::param::get of the namespace
   /// returns it; `where` names it in errors). Unknown keys, wrong types and out-of-range values
-  /// throw ParamError naming the key; the keys `tuning` (dynamic_reconfigure) and
-  /// `diagnostic_period` (diagnostic_updater) belong to others and are skipped.
+  /// throw ParamError naming the key. `tuning` holds dynamic_reconfigure's start values: each
+  /// key must be a knob of cfg/Cloth.cfg, of its type and within its range (they are checked,
+  /// not read: the node reads them through dynamic_reconfigure); `diagnostic_period`
+  /// (diagnostic_updater) is skipped.
   static NodeParams from_xmlrpc(const XmlRpc::XmlRpcValue& ns, const std::string& where);
 };
+
+/// The node's scene: params.scene resolved (package:// through `packages`, then
+/// ROS_PACKAGE_PATH; a relative path against `base_dir`) and loaded, with the node's solver,
+/// weights (resolved the same way) and threads applied over the scene's. `where` is the node's
+/// private namespace, for errors. Throws ParamError naming `where`/scene when the scene does not
+/// resolve, `where`/solver or weights for unusable overrides, `where`/time/max_gap when it does
+/// not exceed the scene's dt; SceneError for an unusable scene file.
+SceneConfig load_node_scene(const NodeParams& params, const std::string& base_dir,
+                            const std::map<std::string, std::string>& packages,
+                            const std::string& where);
+
+/// The body input the node uses for `config`: params.body_input, or with body/input auto the
+/// one that fits the scene's body.type (urdf: joint states; mesh_sequence: body meshes; none:
+/// tf). Throws ParamError naming `where`/body/input when the input does not fit the body type.
+BodyInput node_body_input(const NodeParams& params, const SceneConfig& config,
+                          const std::string& where);
 
 }  // namespace hood_cloth
