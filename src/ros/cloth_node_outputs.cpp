@@ -199,12 +199,10 @@ std::string ClothNode::Impl::solver_description() const {
   }
   const EngineStats& engine_stats = sim->engine()->stats();
   const NetworkSolverConfig& network = model.config.network;
+  const std::string corrections = network.describe_step_corrections();
   return fmt::format("network ({}, {} engine thread(s), {} kernels{}{})", network.weights,
                      engine_stats.threads, describe_kernels(engine_stats),
-                     network.strain_limit > 0
-                         ? fmt::format(", strain limit {:g}%", 100 * network.strain_limit)
-                         : "",
-                     network.lift_out_of_body ? ", lift out of the body" : "");
+                     corrections.empty() ? "" : ", ", corrections);
 }
 
 }  // namespace hood_cloth

@@ -373,10 +373,9 @@ void ClothNode::Impl::on_reconfigure(ClothConfig& config, uint32_t /*level*/) {
       config.lift_out_of_body != network.lift_out_of_body) {
     network.strain_limit = config.strain_limit;  // dynamic_reconfigure keeps it in [0, 10]
     network.lift_out_of_body = config.lift_out_of_body;
-    ROS_INFO("%s: ~tuning: network step corrections: strain limit %s, lift out of the body %s%s",
-             name.c_str(),
-             network.strain_limit > 0 ? fmt::format("{:g}", network.strain_limit).c_str() : "off",
-             network.lift_out_of_body ? "on" : "off",
+    const std::string corrections = network.describe_step_corrections();
+    ROS_INFO("%s: ~tuning: the network's step now: %s%s", name.c_str(),
+             corrections.empty() ? "as predicted" : corrections.c_str(),
              model.network ? "" : " (no effect: the Newton solver runs)");
   }
   if (changed) {

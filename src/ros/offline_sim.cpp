@@ -178,17 +178,12 @@ int run_offline_simulation(const OfflineSimOptions& options) {
     summary["line_search"] = config.network.line_search;
     summary["lift_out_of_body"] = config.network.lift_out_of_body;
     summary["strain_limit"] = config.network.strain_limit;  // 0: off
+    const std::string corrections = config.network.describe_step_corrections();
     fmt::print(
-        "solver network: {} ({} engine thread(s), {} kernels{}{}{}{}); ms/step is the batch's "
+        "solver network: {} ({} engine thread(s), {} kernels{}{}); ms/step is the batch's "
         "prediction{}{}\n",
         config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
-        config.network.line_search ? ", line search from coasting" : "",
-        config.network.strain_limit > 0
-            ? fmt::format(", edges stretched past {:g}% shortened to it",
-                          100 * config.network.strain_limit)
-            : "",
-        config.network.lift_out_of_body ? ", free vertices inside the body lifted out" : "",
-        refine > 0 ? fmt::format(", {} Newton iteration(s) from its step", refine) : "",
+        corrections.empty() ? "" : ", ", corrections,
         config.network.line_search ? " and the garment's line search" : "",
         refine > 0 ? " and the garment's refinement" : "");
   } else {

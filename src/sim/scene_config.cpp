@@ -494,4 +494,23 @@ void override_solver(SceneConfig& config, const std::string& solver, const std::
   config.validate();
 }
 
+std::string NetworkSolverConfig::describe_step_corrections() const {
+  std::vector<std::string> parts;
+  if (line_search) parts.emplace_back("line search from coasting");
+  if (strain_limit > 0) {
+    parts.push_back(fmt::format("edges stretched past {:g}% shortened to it", 100 * strain_limit));
+  }
+  if (lift_out_of_body) parts.emplace_back("free vertices inside the body lifted out");
+  if (refine_iterations > 0) {
+    parts.push_back(fmt::format(
+        "{} Newton iteration(s) from its step{}", refine_iterations,
+        refine_contact_rounds > 0
+            ? fmt::format(" (contacts refreshed, {} round(s) at most)", refine_contact_rounds)
+            : ""));
+  }
+  std::string out;
+  for (const std::string& p : parts) out += (out.empty() ? "" : ", ") + p;
+  return out;
+}
+
 }  // namespace hood_cloth

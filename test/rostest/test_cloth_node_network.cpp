@@ -264,7 +264,8 @@ TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
 
   const auto corrected = [&](const std::map<std::string, std::string>& d) {
     const auto solver = d.find("solver");
-    return solver != d.end() && solver->second.find("strain limit 20%") != std::string::npos &&
+    return solver != d.end() &&
+           solver->second.find("edges stretched past 20% shortened to it") != std::string::npos &&
            d.count(shortened) > 0;
   };
   play(1);
@@ -272,7 +273,8 @@ TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
   ASSERT_FALSE(at_switch.empty()) << "the diagnostics never showed the corrections";
   {
     std::lock_guard<std::mutex> lock(mutex);
-    EXPECT_NE(diagnostics.at("solver").find(", lift out of the body"), std::string::npos)
+    EXPECT_NE(diagnostics.at("solver").find(", free vertices inside the body lifted out"),
+              std::string::npos)
         << diagnostics.at("solver");
   }
   play(15);

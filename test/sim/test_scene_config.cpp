@@ -158,5 +158,21 @@ TEST(SceneConfig, FindsThePackageRoot) {
   EXPECT_EQ(find_package_root(dir.file("pkg")), dir.file("pkg"));
 }
 
+// hood_sim's solver line and the node's diagnostics both name the corrections this way.
+TEST(SceneConfig, TheNetworksStepCorrectionsAreNamedInOrder) {
+  NetworkSolverConfig network;
+  EXPECT_EQ(network.describe_step_corrections(), "");
+  network.strain_limit = 0.2;
+  EXPECT_EQ(network.describe_step_corrections(), "edges stretched past 20% shortened to it");
+  network.line_search = true;
+  network.lift_out_of_body = true;
+  network.refine_iterations = 2;
+  network.refine_contact_rounds = 1;
+  EXPECT_EQ(network.describe_step_corrections(),
+            "line search from coasting, edges stretched past 20% shortened to it, free vertices "
+            "inside the body lifted out, 2 Newton iteration(s) from its step (contacts "
+            "refreshed, 1 round(s) at most)");
+}
+
 }  // namespace
 }  // namespace hood_cloth

@@ -113,6 +113,12 @@ struct NetworkSolverConfig {
   /// (>= 0; 1 - 1000, default 50).
   double strain_limit = 0.0;
   int strain_limit_iterations = 50;
+
+  /// What is done to the network's step before it is published, in that order, as a phrase
+  /// list for logs and diagnostics, e.g. "line search from coasting, edges stretched past 20%
+  /// shortened to it, free vertices inside the body lifted out, 1 Newton iteration(s) from its
+  /// step"; "" when the network's step is published as predicted.
+  std::string describe_step_corrections() const;
 };
 
 /// Adaptive substeps of the Newton reference (scene keys `solver: {max_substeps, substep_strain}`).
