@@ -23,13 +23,25 @@ SegmentSearch::SegmentSearch(SegmentSearchOptions options) : options_(options) {
 
 SegmentSearchReport SegmentSearch::run(const IncrementalPotential& potential, const Points& from,
                                        Points* x) {
+  if (!from.allFinite()) throw PhysicsError("segment search: the start is not finite");
+  const double start_energy = potential.gradient(from, gradient_);
+  return run(potential, from, start_energy, gradient_, x);
+}
+
+SegmentSearchReport SegmentSearch::run(const IncrementalPotential& potential, const Points& from,
+                                       double start_energy, const Eigen::VectorXd& gradient,
+                                       Points* x) {
   if (x->rows() != from.rows()) {
     throw PhysicsError(fmt::format("segment search: the proposal has {} rows, the start {}",
                                    x->rows(), from.rows()));
   }
+  if (gradient.size() != 3 * from.rows()) {
+    throw PhysicsError(fmt::format("segment search: the gradient has {} entries for {} vertices",
+                                   gradient.size(), from.rows()));
+  }
   if (!from.allFinite()) throw PhysicsError("segment search: the start is not finite");
   SegmentSearchReport report;
-  report.start_energy = potential.gradient(from, gradient_);
+  report.start_energy = start_energy;
   report.value_evaluations = 1;
   if (!x->allFinite()) {
     report.alpha = 0.0;
@@ -42,7 +54,7 @@ SegmentSearchReport SegmentSearch::run(const IncrementalPotential& potential, co
   direction_ = *x - from;
   // phi'(0) = g . d (the gradient is vertex-major, as Points' rows).
   const double slope =
-      gradient_.dot(Eigen::Map<const Eigen::VectorXd>(direction_.data(), direction_.size()));
+      gradient.dot(Eigen::Map<const Eigen::VectorXd>(direction_.data(), direction_.size()));
   double best_alpha = 1.0, best = report.proposal_energy;
   if (!(best <= report.start_energy)) {
     best_alpha = 0.0;

@@ -285,8 +285,8 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
         s, w,
         {"type", "max_iterations", "relative_tolerance", "absolute_tolerance", "max_line_search",
          "contact_rounds", "weights", "threads", "report_energy", "precision", "refine_iterations",
-         "refine_contact_rounds", "line_search", "lift_out_of_body", "strain_limit",
-         "strain_limit_iterations", "max_substeps", "substep_strain"});
+         "refine_contact_rounds", "line_search", "smoothing_iterations", "lift_out_of_body",
+         "strain_limit", "strain_limit_iterations", "max_substeps", "substep_strain"});
     read_opt(s, "type", w, cfg.solver);
     if (s["weights"]) cfg.network.weights = resolve(s["weights"], w.sub("weights"));
     read_opt(s, "threads", w, cfg.network.threads);
@@ -295,6 +295,7 @@ SceneConfig scene_from_yaml(const YAML::Node& root, const std::string& path) {
     read_opt(s, "refine_iterations", w, cfg.network.refine_iterations);
     read_opt(s, "refine_contact_rounds", w, cfg.network.refine_contact_rounds);
     read_opt(s, "line_search", w, cfg.network.line_search);
+    read_opt(s, "smoothing_iterations", w, cfg.network.smoothing_iterations);
     read_opt(s, "lift_out_of_body", w, cfg.network.lift_out_of_body);
     read_opt(s, "strain_limit", w, cfg.network.strain_limit);
     read_opt(s, "strain_limit_iterations", w, cfg.network.strain_limit_iterations);
@@ -426,6 +427,10 @@ void SceneConfig::validate() const {
     top.sub("solver.refine_iterations")
         .fail(fmt::format("{} is not in [0, 100]", network.refine_iterations));
   }
+  if (network.smoothing_iterations < 0 || network.smoothing_iterations > 100) {
+    top.sub("solver.smoothing_iterations")
+        .fail(fmt::format("{} is not in [0, 100]", network.smoothing_iterations));
+  }
   if (network.refine_contact_rounds < 0 || network.refine_contact_rounds > 100) {
     top.sub("solver.refine_contact_rounds")
         .fail(fmt::format("{} is not in [0, 100]", network.refine_contact_rounds));
@@ -497,6 +502,9 @@ void override_solver(SceneConfig& config, const std::string& solver, const std::
 std::string NetworkSolverConfig::describe_step_corrections() const {
   std::vector<std::string> parts;
   if (line_search) parts.emplace_back("line search from coasting");
+  if (smoothing_iterations > 0) {
+    parts.push_back(fmt::format("{} Jacobi-PCG smoothing iteration(s)", smoothing_iterations));
+  }
   if (strain_limit > 0) {
     parts.push_back(fmt::format("edges stretched past {:g}% shortened to it", 100 * strain_limit));
   }

@@ -16,6 +16,14 @@ namespace hood_cloth {
 namespace fs = std::filesystem;
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The smoother of the network's steps (at least one iteration, so that it always constructs).
+JacobiPcgOptions smoothing_options(const NetworkSolverConfig& network) {
+  JacobiPcgOptions o;
+  o.iterations = std::max(1, network.smoothing_iterations);
+  return o;
+}
+
 }  // namespace
 
 SceneModel SceneModel::build(const SceneConfig& config) {
@@ -201,7 +209,8 @@ void interpolate_body_frame(const SceneModel& model, const BodyFrame& a, const B
   }
 }
 
-Simulator::Simulator(const SceneModel& model) : model_(model) {
+Simulator::Simulator(const SceneModel& model)
+    : model_(model), smoother_(smoothing_options(model.config.network)) {
   work_.resize(model.garments.size());
   for (size_t g = 0; g < model.garments.size(); ++g) {
     work_[g].potential =
@@ -390,7 +399,8 @@ void Simulator::step(SceneState& state, const BodyFrame& next) {
   // prepared only when the fallback needs Newton's step).
   const bool prepare_all = !engine_ || model_.config.network.report_energy ||
                            model_.config.network.refine_iterations > 0 ||
-                           model_.config.network.line_search;
+                           model_.config.network.line_search ||
+                           model_.config.network.smoothing_iterations > 0;
   for (size_t g = 0; g < num_garments; ++g) {
     const auto& garment = model_.garments[g];
     auto& w = work_[g];
@@ -607,6 +617,12 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
       segment_search_.run(*w.potential, w.coasting, &w.x_next);
       r.seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - search_start).count();
+    }
+    if (prepared_[g] && model_.config.network.smoothing_iterations > 0) {
+      const auto smoothing_start = std::chrono::steady_clock::now();
+      smoother_.run(*w.potential, model_.garments[g].graph.jacobi_coefficients, &w.x_next);
+      r.seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - smoothing_start).count();
     }
     const auto corrections_start = std::chrono::steady_clock::now();
     correct_network_step(model_.garments[g].cloth, model_.config.network, model_.config.physics,

@@ -3,6 +3,7 @@
 //   hood_eval --config config/train/default.yaml --model out/train/model.safetensors
 //             [--output eval.json] [--csv one_step.csv] [--frames 300] [--garments cape,skirt]
 //             [--refine-iterations 1,3] [--refine-contact-rounds 6] [--motions NAME,...]
+//             [--smoothing-iterations 3,10 | 0]
 #include <CLI/CLI.hpp>
 
 #include <fstream>
@@ -18,7 +19,7 @@ int main(int argc, char** argv) {
   std::string config_path, model_path, output, csv;
   int frames = 0;
   std::vector<std::string> garments;
-  std::vector<int> refine_iterations;
+  std::vector<int> refine_iterations, smoothing_iterations;
   std::vector<std::string> motions;
   int refine_contact_rounds = -1;
   app.add_option("--config", config_path, "training configuration (YAML; its evaluation keys)")
@@ -36,6 +37,10 @@ int main(int argc, char** argv) {
   app.add_option("--refine-contact-rounds", refine_contact_rounds,
                  "also roll out each network_newton_K with this many contact refresh rounds "
                  "(network_newton_K_refresh; default: the config's)");
+  app.add_option("--smoothing-iterations", smoothing_iterations,
+                 "Jacobi-PCG iterations from the network's line-searched step and from coasting, "
+                 "two methods each (network_ls_pcg_K, pcg_K; 0: none; default: the config's)")
+      ->delimiter(',');
   app.add_option("--motions", motions, "held-out motions to evaluate (default: all)")
       ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
@@ -44,6 +49,11 @@ int main(int argc, char** argv) {
     if (frames > 0) config.eval.rollout_frames = frames;
     if (!garments.empty()) config.eval.garments = garments;
     if (!refine_iterations.empty()) config.eval.refine_iterations = refine_iterations;
+    if (smoothing_iterations == std::vector<int>{0}) {
+      config.eval.smoothing_iterations.clear();
+    } else if (!smoothing_iterations.empty()) {
+      config.eval.smoothing_iterations = smoothing_iterations;
+    }
     if (refine_contact_rounds >= 0) config.eval.refine_contact_rounds = refine_contact_rounds;
     if (!motions.empty()) config.eval.motions = motions;
     for (int& f : config.eval.compare_frames) f = std::min(f, config.eval.rollout_frames);

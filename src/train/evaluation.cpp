@@ -14,6 +14,7 @@
 
 #include "hood_cloth/model/engine.h"
 #include "hood_cloth/model/model_file.h"
+#include "hood_cloth/physics/jacobi_pcg.h"
 #include "hood_cloth/physics/jacobi_step.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/physics/segment_search.h"
@@ -125,6 +126,14 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
   corrected[1].first = "network_limited_lifted";
   corrected[1].second.lift_out_of_body = true;
   corrected[1].second.strain_limit = config.eval.strain_limit;
+  // K iterations of the Jacobi-preconditioned conjugate gradients, one smoother per K: from the
+  // network's line-searched step and, as the control, from coasting.
+  std::vector<std::pair<int, JacobiPcg>> smoothers;
+  for (int k : config.eval.smoothing_iterations) {
+    JacobiPcgOptions o;
+    o.iterations = k;
+    smoothers.emplace_back(k, JacobiPcg(o));
+  }
   // The product's runtime (parity with the libtorch network: test_train EngineParity).
   InferenceEngine engine(model);
 
@@ -162,6 +171,11 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
       std::map<std::string, std::pair<double, int>> sq;
       std::vector<std::string> one_step_methods{"network", "network_line_search"};
       for (const auto& named : corrected) one_step_methods.push_back(named.first);
+      for (const auto& [k, smoother] : smoothers) {
+        one_step_methods.push_back(fmt::format("network_ls_pcg_{}", k));
+      }
+      for (const auto& [k, smoother] : smoothers)
+        one_step_methods.push_back(fmt::format("pcg_{}", k));
       one_step_methods.insert(one_step_methods.end(), {"coasting", "jacobi"});
       for (const auto& t : truncated) one_step_methods.push_back(t.first);
       for (const auto& r : refiners) one_step_methods.push_back(r.first);
@@ -215,6 +229,19 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
               segment_search.run(pot, x_in, &y);
             });
             step_ms["network_line_search"].back() += step_ms["network"].back();
+            // K smoothing iterations from the line-searched step (timed with the prediction and
+            // the search) and from coasting (physics/jacobi_pcg.h).
+            for (auto& [iterations, smoother] : smoothers) {
+              const std::string name = fmt::format("network_ls_pcg_{}", iterations);
+              timed(name, [&, sm = &smoother](Points& y) {
+                y = candidates.at("network_line_search");
+                sm->run(pot, ref.graph_input().graph->jacobi_coefficients, &y);
+              });
+              step_ms[name].back() += step_ms["network_line_search"].back();
+              timed(fmt::format("pcg_{}", iterations), [&, sm = &smoother](Points& y) {
+                sm->run(pot, ref.graph_input().graph->jacobi_coefficients, &y);
+              });
+            }
             // The network's step corrected (lifted out of the body, stretch limited), timed as
             // the prediction plus the corrections.
             for (const auto& [name, net] : corrected) {
@@ -335,7 +362,23 @@ EvalResult evaluate(const TrainConfig& config, const std::string& model_path, st
           return x;
         });
       }
+      for (auto& [k, smoother] : smoothers) {
+        methods.emplace_back(fmt::format("network_ls_pcg_{}", k),
+                             [sm = &smoother, network_line_search](Sequence& s) {
+                               Points x = network_line_search(s);
+                               sm->run(s.potential(), s.graph_input().graph->jacobi_coefficients,
+                                       &x);
+                               return x;
+                             });
+      }
       methods.emplace_back("coasting", coasting);
+      for (auto& [k, smoother] : smoothers) {
+        methods.emplace_back(fmt::format("pcg_{}", k), [sm = &smoother, coasting](Sequence& s) {
+          Points x = coasting(s);
+          sm->run(s.potential(), s.graph_input().graph->jacobi_coefficients, &x);
+          return x;
+        });
+      }
       for (auto& [name, solver] : truncated) {
         methods.emplace_back(name, truncated_from(&solver, coasting));
       }

@@ -221,6 +221,7 @@ TrainConfig parse_layer(const std::string& yaml, const std::string& name, int de
   ev.get("one_step_samples", &c.eval.one_step_samples);
   ev.get("refine_iterations", &c.eval.refine_iterations);
   ev.get("refine_contact_rounds", &c.eval.refine_contact_rounds);
+  ev.get("smoothing_iterations", &c.eval.smoothing_iterations);
   ev.get("motions", &c.eval.motions);
   ev.get("strain_limit", &c.eval.strain_limit);
   ev.finish();
@@ -308,12 +309,15 @@ void TrainConfig::validate() const {
           f, "training.collision_weight values must be finite and >= 0");
   require(eval.rollout_frames >= 1, f, "evaluation.rollout_frames must be >= 1");
   require(eval.one_step_samples >= 1, f, "evaluation.one_step_samples must be >= 1");
-  for (size_t i = 0; i < eval.refine_iterations.size(); ++i) {
-    const int k = eval.refine_iterations[i];
-    require(k >= 1 && k <= 100, f,
-            fmt::format("evaluation.refine_iterations: {} is outside [1, 100]", k));
-    require(std::count(eval.refine_iterations.begin(), eval.refine_iterations.begin() + i, k) == 0,
-            f, fmt::format("evaluation.refine_iterations: {} appears twice", k));
+  for (const auto& [key, list] : {std::pair<const char*, const std::vector<int>*>{
+                                      "refine_iterations", &eval.refine_iterations},
+                                  {"smoothing_iterations", &eval.smoothing_iterations}}) {
+    for (size_t i = 0; i < list->size(); ++i) {
+      const int k = (*list)[i];
+      require(k >= 1 && k <= 100, f, fmt::format("evaluation.{}: {} is outside [1, 100]", key, k));
+      require(std::count(list->begin(), list->begin() + static_cast<std::ptrdiff_t>(i), k) == 0, f,
+              fmt::format("evaluation.{}: {} appears twice", key, k));
+    }
   }
   require(std::isfinite(eval.strain_limit) && eval.strain_limit > 0 && eval.strain_limit <= 10, f,
           fmt::format("evaluation.strain_limit: {} is outside (0, 10]", eval.strain_limit));
@@ -414,6 +418,8 @@ std::string TrainConfig::to_yaml() const {
   out << YAML::Key << "one_step_samples" << YAML::Value << eval.one_step_samples;
   out << YAML::Key << "refine_iterations" << YAML::Value << YAML::Flow << eval.refine_iterations;
   out << YAML::Key << "refine_contact_rounds" << YAML::Value << eval.refine_contact_rounds;
+  out << YAML::Key << "smoothing_iterations" << YAML::Value << YAML::Flow
+      << eval.smoothing_iterations;
   out << YAML::Key << "motions" << YAML::Value << YAML::Flow << eval.motions;
   out << YAML::Key << "strain_limit" << YAML::Value << eval.strain_limit;
   out << YAML::EndMap;

@@ -165,13 +165,14 @@ TEST(SceneConfig, TheNetworksStepCorrectionsAreNamedInOrder) {
   network.strain_limit = 0.2;
   EXPECT_EQ(network.describe_step_corrections(), "edges stretched past 20% shortened to it");
   network.line_search = true;
+  network.smoothing_iterations = 3;
   network.lift_out_of_body = true;
   network.refine_iterations = 2;
   network.refine_contact_rounds = 1;
   EXPECT_EQ(network.describe_step_corrections(),
-            "line search from coasting, edges stretched past 20% shortened to it, free vertices "
-            "inside the body lifted out, 2 Newton iteration(s) from its step (contacts "
-            "refreshed, 1 round(s) at most)");
+            "line search from coasting, 3 Jacobi-PCG smoothing iteration(s), edges stretched "
+            "past 20% shortened to it, free vertices inside the body lifted out, 2 Newton "
+            "iteration(s) from its step (contacts refreshed, 1 round(s) at most)");
 }
 
 }  // namespace

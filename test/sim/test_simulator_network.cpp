@@ -332,6 +332,47 @@ TEST(NetworkSolver, LineSearchMovesTheStepAlongTheSegmentFromCoasting) {
   EXPECT_NE(e.find("solver.line_search"), std::string::npos) << e;
 }
 
+// solver.smoothing_iterations: Jacobi-PCG iterations from the (line-searched) step. From the
+// same state the smoothed step's energy is below the searched one's, and more iterations go
+// lower; the time is counted in the step's seconds.
+TEST(NetworkSolver, SmoothingIterationsLowerTheSearchedStepsEnergy) {
+  const NetworkScene s(", line_search: true, smoothing_iterations: 3");
+  const SceneConfig three = SceneConfig::load(s.scene);
+  EXPECT_EQ(three.network.smoothing_iterations, 3);
+  EXPECT_EQ(three.network.describe_step_corrections(),
+            "line search from coasting, 3 Jacobi-PCG smoothing iteration(s)");
+  SceneConfig searched = three, ten = three;
+  searched.network.smoothing_iterations = 0;
+  ten.network.smoothing_iterations = 10;
+  const SceneModel searched_model = model_with_body(searched), three_model = model_with_body(three),
+                   ten_model = model_with_body(ten);
+  Simulator a(searched_model), b(three_model), c(ten_model);
+  SceneState sa;
+  a.reset(sa);
+  for (int k = 1; k <= 3; ++k) {
+    SceneState sb = sa, sc = sa;
+    a.step(sa, frame_at(searched_model, k));
+    b.step(sb, frame_at(three_model, k));
+    c.step(sc, frame_at(ten_model, k));
+    for (size_t g = 0; g < searched_model.garments.size(); ++g) {
+      const double ea = sa.last_reports[g].newton.energy.total(),
+                   eb = sb.last_reports[g].newton.energy.total(),
+                   ec = sc.last_reports[g].newton.energy.total();
+      EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
+      EXPECT_LE(ec, eb) << "garment " << g << " step " << k;
+      EXPECT_GT(sb.last_reports[g].newton.seconds, 0.0);
+      for (int v : searched_model.garments[g].cloth.pinned) {
+        EXPECT_EQ(sb.x_curr[g].row(v), sa.x_curr[g].row(v)) << "pin " << v;
+      }
+    }
+    sa = sb;  // all go on from the three-iteration state
+  }
+  const NetworkScene bad(", smoothing_iterations: 101");
+  const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
+  EXPECT_NE(e.find("solver.smoothing_iterations"), std::string::npos) << e;
+  EXPECT_NE(e.find("is not in [0, 100]"), std::string::npos) << e;
+}
+
 // solver.refine_contact_rounds: a box that was far from the cloth at t is over it at t+1, its
 // bottom face below the cloth (the case of a body part sweeping into the cloth within one
 // step). The refined step holds the contacts of t (none with the box) and leaves the cloth inside

@@ -38,6 +38,7 @@ evaluation:
   compare_frames: [1, 4]
   one_step_samples: 2
   refine_iterations: [1, 3]
+  smoothing_iterations: [2]
 )",
                                      "tiny");
   TrainOptions o;
@@ -51,9 +52,10 @@ evaluation:
     EXPECT_FALSE(e.garment_held_out);  // trained on here
     std::map<std::string, OneStepStats> by;
     for (const OneStepStats& s : e.one_step) by[s.method] = s;
-    for (const char* m : {"network", "network_line_search", "network_lifted",
-                          "network_limited_lifted", "coasting", "jacobi", "newton_1", "newton_2",
-                          "newton_3", "newton_5", "network_newton_1", "network_newton_3"}) {
+    for (const char* m :
+         {"network", "network_line_search", "network_lifted", "network_limited_lifted", "coasting",
+          "jacobi", "newton_1", "newton_2", "newton_3", "newton_5", "network_newton_1",
+          "network_newton_3", "network_ls_pcg_2", "pcg_2"}) {
       ASSERT_TRUE(by.count(m)) << m;
       EXPECT_EQ(by[m].samples, 2) << m;
       EXPECT_GE(by[m].median_ms, 0.0) << m;
@@ -93,16 +95,27 @@ evaluation:
     for (size_t i = 0; i < net_r.size(); ++i) {
       EXPECT_LE(searched_r[i], std::min(net_r[i], 1.0) + 1e-9) << i;
     }
+    // The smoothing iterations never raise the energy of their start: the line-searched step,
+    // or coasting (r = 1).
+    const std::vector<double>& smoothed_r = by["network_ls_pcg_2"].sample_r;
+    const std::vector<double>& pcg_r = by["pcg_2"].sample_r;
+    ASSERT_EQ(smoothed_r.size(), net_r.size());
+    ASSERT_EQ(pcg_r.size(), net_r.size());
+    for (size_t i = 0; i < net_r.size(); ++i) {
+      EXPECT_LE(smoothed_r[i], searched_r[i] + 1e-9) << i;
+      EXPECT_LE(pcg_r[i], 1.0 + 1e-9) << i;
+    }
     // Nor do two more (the same line search from a better start).
     const std::vector<double>& refined3_r = by["network_newton_3"].sample_r;
     ASSERT_EQ(refined3_r.size(), net_r.size());
     for (size_t i = 0; i < net_r.size(); ++i) EXPECT_LE(refined3_r[i], refined_r[i] + 1e-9) << i;
     std::set<std::string> rollouts;
     for (const RolloutStats& s : e.rollouts) rollouts.insert(s.method);
-    EXPECT_EQ(rollouts, (std::set<std::string>{"network", "network_line_search", "network_lifted",
-                                               "network_limited_lifted", "coasting", "newton_1",
-                                               "newton_2", "newton_3", "newton_5",
-                                               "network_newton_1", "network_newton_3", "newton"}));
+    EXPECT_EQ(rollouts,
+              (std::set<std::string>{"network", "network_line_search", "network_lifted",
+                                     "network_limited_lifted", "coasting", "newton_1", "newton_2",
+                                     "newton_3", "newton_5", "network_newton_1", "network_newton_3",
+                                     "network_ls_pcg_2", "pcg_2", "newton"}));
     for (const RolloutStats& s : e.rollouts) {
       EXPECT_EQ(s.frames, 4) << s.method;
       // The worst frame holds at least the mean share of vertices inside, at most all of them.
@@ -120,7 +133,7 @@ evaluation:
   EXPECT_EQ(j["blas"]["library"], blas_runtime().library);  // what the run's Newton ran on
   EXPECT_NE(log.str().find("[hood_eval] BLAS: "), std::string::npos);
   const std::string csv = eval_one_step_csv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 12 * r.cases.size()));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(1 + 14 * r.cases.size()));
   EXPECT_EQ(csv.rfind("garment,garment_held_out,motion,method,", 0), 0u);
   EXPECT_NE(eval_table(r).find("ms/step"), std::string::npos);
   // Every sample with an r also has its energy at stake, and the split counts them all.

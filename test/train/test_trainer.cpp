@@ -122,6 +122,9 @@ TEST(TrainConfig, ErrorsNameTheFileAndKey) {
   expect("evaluation: {compare_frames: [400]}", "compare_frames");
   expect("evaluation: {refine_iterations: [0]}", "refine_iterations: 0 is outside [1, 100]");
   expect("evaluation: {refine_iterations: [2, 2]}", "refine_iterations: 2 appears twice");
+  expect("evaluation: {smoothing_iterations: [101]}",
+         "smoothing_iterations: 101 is outside [1, 100]");
+  expect("evaluation: {smoothing_iterations: [3, 3]}", "smoothing_iterations: 3 appears twice");
   expect("evaluation: {refine_contact_rounds: 101}",
          "refine_contact_rounds: 101 is outside [0, 100]");
   expect("evaluation: {strain_limit: 0}", "evaluation.strain_limit: 0 is outside (0, 10]");

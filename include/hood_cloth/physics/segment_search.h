@@ -39,6 +39,11 @@ class SegmentSearch {
   /// out (pinned rows stay what they were in both, when they agree). Non-finite proposals give
   /// alpha 0 (the start). Throws PhysicsError when the sizes disagree or `from` is not finite.
   SegmentSearchReport run(const IncrementalPotential& potential, const Points& from, Points* x);
+  /// As run(), with E(from) (J) and its gradient (3N, vertex-major, J/m) already computed by
+  /// the caller (counted in value_evaluations as one). Throws PhysicsError also when the
+  /// gradient's size is not 3N.
+  SegmentSearchReport run(const IncrementalPotential& potential, const Points& from,
+                          double start_energy, const Eigen::VectorXd& gradient, Points* x);
 
  private:
   SegmentSearchOptions options_;

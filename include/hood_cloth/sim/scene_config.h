@@ -95,6 +95,13 @@ struct NetworkSolverConfig {
   /// the published step is never above both coasting and the network's step in energy. Off by
   /// default (HOOD publishes the network's step). Scene key `solver: {line_search: ...}`.
   bool line_search = false;
+  /// Iterations of Jacobi-preconditioned nonlinear conjugate gradients on the incremental
+  /// potential (JacobiPcg, physics/jacobi_pcg.h: a rigid translation step and a preconditioned
+  /// step each, a few gradients and energy values, no factorization) run from the network's
+  /// step, after the line search and before the strain limit and the lift: they remove the
+  /// stiff, high-frequency part of its error and its drift. 0, the default, is off (HOOD
+  /// publishes the network's step). Scene key `solver: {smoothing_iterations: ...}`, 0 - 100.
+  int smoothing_iterations = 0;
   /// Move each free vertex that the network's step (after the line search and the strain limit,
   /// before any refinement) leaves inside the body at t+1 out along its nearest body face's normal
   /// to physics.collision_eps outside it (lift_out_of_body(), as pin targets are lifted): an
@@ -115,7 +122,8 @@ struct NetworkSolverConfig {
   int strain_limit_iterations = 50;
 
   /// What is done to the network's step before it is published, in that order, as a phrase
-  /// list for logs and diagnostics, e.g. "line search from coasting, edges stretched past 20%
+  /// list for logs and diagnostics, e.g. "line search from coasting, 3 Jacobi-PCG smoothing
+  /// iteration(s), edges stretched past 20%
   /// shortened to it, free vertices inside the body lifted out, 1 Newton iteration(s) from its
   /// step"; "" when the network's step is published as predicted.
   std::string describe_step_corrections() const;

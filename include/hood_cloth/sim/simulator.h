@@ -15,6 +15,7 @@
 #include "hood_cloth/body/motion.h"
 #include "hood_cloth/model/graph_inputs.h"
 #include "hood_cloth/model/model_file.h"
+#include "hood_cloth/physics/jacobi_pcg.h"
 #include "hood_cloth/physics/newton.h"
 #include "hood_cloth/physics/potential.h"
 #include "hood_cloth/physics/segment_search.h"
@@ -222,6 +223,7 @@ class Simulator {
   bool grid_built_ = false;
   Eigen::VectorXd gradient_;
   SegmentSearch segment_search_;  // network.line_search
+  JacobiPcg smoother_;            // network.smoothing_iterations (fixed at construction)
   std::vector<char> awake_;       // per garment, this step
   std::vector<char> prepared_;    // per garment: its potential is prepared for this step
   // Substeps: the body between t and t+1 and its surface at a substep's ends.

@@ -56,6 +56,11 @@ struct EvalConfig {
   /// are network_newton_K's (r is measured on the method's potential, the contacts at t). In
   /// [0, 100].
   int refine_contact_rounds = 0;
+  /// Iterations of the Jacobi-preconditioned conjugate gradients (physics/jacobi_pcg.h) run from
+  /// the network's line-searched step ("network_ls_pcg_K", as the scene keys solver.line_search
+  /// and solver.smoothing_iterations run it) and, as the control, from coasting ("pcg_K"):
+  /// one-step and rollout. Each in [1, 100], no repeats; empty: none.
+  std::vector<int> smoothing_iterations{3, 10};
   /// Held-out motions evaluated, by name; empty: all of them. An unknown name is an error.
   std::vector<std::string> motions;
   /// The edge stretch bound of "network_limited_lifted" (the network's step with
