@@ -57,6 +57,7 @@ void ClothNode::Impl::setup_services() {
   scene.absolute_tolerance = n.absolute_tolerance;
   scene.max_line_search = n.max_line_search;
   scene.exact_hessian_first = n.exact_hessian_first;
+  scene.smoothing_iterations = model.config.network.smoothing_iterations;
   scene.strain_limit = model.config.network.strain_limit;
   scene.lift_out_of_body = model.config.network.lift_out_of_body;
   ClothConfig start = scene;
@@ -79,6 +80,7 @@ void ClothNode::Impl::setup_services() {
   keep("absolute_tolerance", start.absolute_tolerance, on_server.absolute_tolerance);
   keep("max_line_search", start.max_line_search, on_server.max_line_search);
   keep("exact_hessian_first", start.exact_hessian_first, on_server.exact_hessian_first);
+  keep("smoothing_iterations", start.smoothing_iterations, on_server.smoothing_iterations);
   keep("strain_limit", start.strain_limit, on_server.strain_limit);
   keep("lift_out_of_body", start.lift_out_of_body, on_server.lift_out_of_body);
   tuning = scene;
@@ -367,10 +369,14 @@ void ClothNode::Impl::on_reconfigure(ClothConfig& config, uint32_t /*level*/) {
       config.exact_hessian_first = was.exact_hessian_first;
     }
   }
-  // The network's step corrections, read by every step: nothing to rebuild.
+  // The network's step corrections, read by every step; the smoother is sized at the
+  // simulator's construction, so a new iteration count rebuilds it.
   NetworkSolverConfig& network = model.config.network;
+  if (config.smoothing_iterations != network.smoothing_iterations) changed = true;
   if (config.strain_limit != network.strain_limit ||
-      config.lift_out_of_body != network.lift_out_of_body) {
+      config.lift_out_of_body != network.lift_out_of_body ||
+      config.smoothing_iterations != network.smoothing_iterations) {
+    network.smoothing_iterations = config.smoothing_iterations;  // kept in [0, 100]
     network.strain_limit = config.strain_limit;  // dynamic_reconfigure keeps it in [0, 10]
     network.lift_out_of_body = config.lift_out_of_body;
     const std::string corrections = network.describe_step_corrections();

@@ -253,6 +253,10 @@ TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
   lift.name = "lift_out_of_body";
   lift.value = true;
   srv.request.config.bools.push_back(lift);
+  dynamic_reconfigure::IntParameter smoothing;
+  smoothing.name = "smoothing_iterations";
+  smoothing.value = 3;
+  srv.request.config.ints.push_back(smoothing);
   ASSERT_TRUE(tuning.call(srv));
   bool limit_applied = false, lift_applied = false;
   for (const auto& d : srv.response.config.doubles)
@@ -273,6 +277,9 @@ TEST_F(NetworkNode, TuningTurnsOnTheStepCorrections) {
   ASSERT_FALSE(at_switch.empty()) << "the diagnostics never showed the corrections";
   {
     std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_NE(diagnostics.at("solver").find(", 3 Jacobi-PCG smoothing iteration(s)"),
+              std::string::npos)
+        << diagnostics.at("solver");
     EXPECT_NE(diagnostics.at("solver").find(", free vertices inside the body lifted out"),
               std::string::npos)
         << diagnostics.at("solver");
