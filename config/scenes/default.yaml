@@ -33,6 +33,10 @@ solver: {type: newton, max_iterations: 50, relative_tolerance: 1.0e-6}
 # (add line_search: true to move the network's step along the segment from coasting to the
 # lowest incremental potential of a few trials, one gradient and 2 - 5 energy values, before any
 # refinement: the step then never ends above both coasting and the network's own step)
+# (add smoothing_iterations: K to run K iterations of Jacobi-preconditioned conjugate gradients
+# on the same potential from the network's (line-searched) step, a rigid translation and a
+# preconditioned step each, a few gradients and no factorization: they remove the stiff part of
+# its error and its drift; README, the inference engine)
 # (add lift_out_of_body: true to move each free vertex the network's step leaves inside the body
 # out along its nearest face's normal to physics collision_eps outside it, after the line search
 # and before any refinement: an inelastic contact response, one nearest-face query per vertex;

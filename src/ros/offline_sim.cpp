@@ -176,6 +176,7 @@ int run_offline_simulation(const OfflineSimOptions& options) {
   if (network) {
     summary["refine_iterations"] = refine;
     summary["line_search"] = config.network.line_search;
+    summary["smoothing_iterations"] = config.network.smoothing_iterations;
     summary["lift_out_of_body"] = config.network.lift_out_of_body;
     summary["strain_limit"] = config.network.strain_limit;  // 0: off
     const std::string corrections = config.network.describe_step_corrections();
@@ -184,7 +185,10 @@ int run_offline_simulation(const OfflineSimOptions& options) {
         "prediction{}{}\n",
         config.network.weights, config.network.threads, describe_kernels(sim.engine()->stats()),
         corrections.empty() ? "" : ", ", corrections,
-        config.network.line_search ? " and the garment's line search" : "",
+        config.network.line_search || config.network.smoothing_iterations > 0 ||
+                config.network.strain_limit > 0 || config.network.lift_out_of_body
+            ? " and the garment's corrections"
+            : "",
         refine > 0 ? " and the garment's refinement" : "");
   } else {
     fmt::print("solver newton\n");
