@@ -209,8 +209,7 @@ void interpolate_body_frame(const SceneModel& model, const BodyFrame& a, const B
   }
 }
 
-Simulator::Simulator(const SceneModel& model)
-    : model_(model), smoother_(smoothing_options(model.config.network)) {
+Simulator::Simulator(const SceneModel& model) : model_(model) {
   work_.resize(model.garments.size());
   for (size_t g = 0; g < model.garments.size(); ++g) {
     work_[g].potential =
@@ -220,6 +219,7 @@ Simulator::Simulator(const SceneModel& model)
     refine.max_iterations = std::max(1, model.config.network.refine_iterations);
     refine.contact_rounds = model.config.network.refine_contact_rounds;
     work_[g].refine = NewtonSolver(refine);
+    work_[g].smoother = JacobiPcg(smoothing_options(model.config.network));
   }
   if (model.config.solver == "network") {
     const std::string where = fmt::format("{}: solver.weights", model.config.path);
@@ -620,7 +620,7 @@ void Simulator::predict_network(SceneState& state, const BodyFrame& next, bool h
     }
     if (prepared_[g] && model_.config.network.smoothing_iterations > 0) {
       const auto smoothing_start = std::chrono::steady_clock::now();
-      smoother_.run(*w.potential, model_.garments[g].graph.jacobi_coefficients, &w.x_next);
+      w.smoother.run(*w.potential, model_.garments[g].graph.jacobi_coefficients, &w.x_next);
       r.seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - smoothing_start).count();
     }

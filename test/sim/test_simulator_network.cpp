@@ -589,7 +589,8 @@ TEST(NetworkSolver, MatchesTheEngineOnTheSameInputsExactly) {
 }
 
 TEST(NetworkSolver, AStepAllocatesNothingAfterTheFirstFrames) {
-  for (const std::string extra : {"", ", lift_out_of_body: true, strain_limit: 0.2"}) {
+  for (const std::string extra : {"", ", lift_out_of_body: true, strain_limit: 0.2",
+                                  ", line_search: true, smoothing_iterations: 3"}) {
     const NetworkScene s(extra);
     const SceneModel model = model_with_body(SceneConfig::load(s.scene));
     Simulator sim(model);

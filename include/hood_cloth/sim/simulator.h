@@ -206,6 +206,7 @@ class Simulator {
     std::unique_ptr<IncrementalPotential> potential;
     NewtonSolver solver;
     NewtonSolver refine;  // network solver: config.network.refine_iterations from its step
+    JacobiPcg smoother;   // network solver: config.network.smoothing_iterations (its buffers)
     StepInputs inputs;    // of the current step (the potential points into them)
     Points x_next, pin_targets;
     Points coasting;                      // network solver with line_search: the search's start
@@ -223,7 +224,6 @@ class Simulator {
   bool grid_built_ = false;
   Eigen::VectorXd gradient_;
   SegmentSearch segment_search_;  // network.line_search
-  JacobiPcg smoother_;            // network.smoothing_iterations (fixed at construction)
   std::vector<char> awake_;       // per garment, this step
   std::vector<char> prepared_;    // per garment: its potential is prepared for this step
   // Substeps: the body between t and t+1 and its surface at a substep's ends.
