@@ -91,6 +91,26 @@ BodyFrame frame_at(const SceneModel& model, int k) {
   return f;
 }
 
+// Steps 1 - 3 of three variants of one scene side by side, each from the same state: the first
+// variant's before step 1, the second's after each step. `check(k, before, a, b, c)` sees the
+// state before step k and the three after it.
+template <class Check>
+void step_three_variants(const SceneModel& first, const SceneModel& second, const SceneModel& third,
+                         Check check) {
+  Simulator a(first), b(second), c(third);
+  SceneState sa;
+  a.reset(sa);
+  for (int k = 1; k <= 3; ++k) {
+    SceneState sb = sa, sc = sa;
+    const SceneState before = sa;
+    a.step(sa, frame_at(first, k));
+    b.step(sb, frame_at(second, k));
+    c.step(sc, frame_at(third, k));
+    check(k, before, sa, sb, sc);
+    sa = sb;  // all go on from the second variant's state
+  }
+}
+
 // A 0.3 x 0.3 x 0.1 m box over the 9 x 9 cloth from z = -0.006 up, so that the cloth (at 0.012,
 // falling some 11 mm in the first step) is inside it: the case of a body part sweeping into the
 // cloth within one step.
@@ -289,44 +309,39 @@ TEST(NetworkSolver, LineSearchMovesTheStepAlongTheSegmentFromCoasting) {
   refined.network.refine_iterations = 1;  // then a Newton iteration from the searched step
   const SceneModel plain_model = model_with_body(plain), searched_model = model_with_body(searched),
                    refined_model = model_with_body(refined);
-  Simulator a(plain_model), b(searched_model), c(refined_model);
-  SceneState sa;
-  a.reset(sa);
-  for (int k = 1; k <= 3; ++k) {
-    SceneState sb = sa, sc = sa;
-    const SceneState before = sa;
-    a.step(sa, frame_at(plain_model, k));
-    b.step(sb, frame_at(searched_model, k));
-    c.step(sc, frame_at(refined_model, k));
-    for (size_t g = 0; g < plain_model.garments.size(); ++g) {
-      const double ea = sa.last_reports[g].newton.energy.total(),
-                   eb = sb.last_reports[g].newton.energy.total(),
-                   ec = sc.last_reports[g].newton.energy.total();
-      EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
-      EXPECT_LE(ec, eb + 1e-9 * (1.0 + std::abs(eb))) << "garment " << g << " step " << k;
-      EXPECT_EQ(sc.last_reports[g].newton.iterations, 1);
-      // x_b = coasting + alpha (x_a - coasting) for one alpha in [0, 2].
-      const Points coasting = 2.0 * before.x_curr[g] - before.x_prev[g];
-      const Points d = sa.x_curr[g] - coasting;
-      const Eigen::Index v = [&] {
-        Eigen::Index i;
-        d.rowwise().norm().maxCoeff(&i);
-        return i;
-      }();
-      const double alpha = (sb.x_curr[g] - coasting).row(v).dot(d.row(v)) / d.row(v).squaredNorm();
-      EXPECT_GE(alpha, 0.0);
-      EXPECT_LE(alpha, 2.0);
-      for (int u = 0; u < d.rows(); ++u) {
-        if (std::count(plain_model.garments[g].cloth.pinned.begin(),
-                       plain_model.garments[g].cloth.pinned.end(), u) > 0) {
-          continue;  // at the pin target in both
+  step_three_variants(
+      plain_model, searched_model, refined_model,
+      [&](int k, const SceneState& before, const SceneState& sa, const SceneState& sb,
+          const SceneState& sc) {
+        for (size_t g = 0; g < plain_model.garments.size(); ++g) {
+          const double ea = sa.last_reports[g].newton.energy.total(),
+                       eb = sb.last_reports[g].newton.energy.total(),
+                       ec = sc.last_reports[g].newton.energy.total();
+          EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
+          EXPECT_LE(ec, eb + 1e-9 * (1.0 + std::abs(eb))) << "garment " << g << " step " << k;
+          EXPECT_EQ(sc.last_reports[g].newton.iterations, 1);
+          // x_b = coasting + alpha (x_a - coasting) for one alpha in [0, 2].
+          const Points coasting = 2.0 * before.x_curr[g] - before.x_prev[g];
+          const Points d = sa.x_curr[g] - coasting;
+          const Eigen::Index v = [&] {
+            Eigen::Index i;
+            d.rowwise().norm().maxCoeff(&i);
+            return i;
+          }();
+          const double alpha =
+              (sb.x_curr[g] - coasting).row(v).dot(d.row(v)) / d.row(v).squaredNorm();
+          EXPECT_GE(alpha, 0.0);
+          EXPECT_LE(alpha, 2.0);
+          for (int u = 0; u < d.rows(); ++u) {
+            if (std::count(plain_model.garments[g].cloth.pinned.begin(),
+                           plain_model.garments[g].cloth.pinned.end(), u) > 0) {
+              continue;  // at the pin target in both
+            }
+            EXPECT_LE((sb.x_curr[g].row(u) - coasting.row(u) - alpha * d.row(u)).norm(), 1e-12)
+                << "garment " << g << " step " << k << " vertex " << u;
+          }
         }
-        EXPECT_LE((sb.x_curr[g].row(u) - coasting.row(u) - alpha * d.row(u)).norm(), 1e-12)
-            << "garment " << g << " step " << k << " vertex " << u;
-      }
-    }
-    sa = sb;  // both go on from the searched state
-  }
+      });
   const NetworkScene bad(", line_search: maybe");
   const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
   EXPECT_NE(e.find("solver.line_search"), std::string::npos) << e;
@@ -346,27 +361,21 @@ TEST(NetworkSolver, SmoothingIterationsLowerTheSearchedStepsEnergy) {
   ten.network.smoothing_iterations = 10;
   const SceneModel searched_model = model_with_body(searched), three_model = model_with_body(three),
                    ten_model = model_with_body(ten);
-  Simulator a(searched_model), b(three_model), c(ten_model);
-  SceneState sa;
-  a.reset(sa);
-  for (int k = 1; k <= 3; ++k) {
-    SceneState sb = sa, sc = sa;
-    a.step(sa, frame_at(searched_model, k));
-    b.step(sb, frame_at(three_model, k));
-    c.step(sc, frame_at(ten_model, k));
-    for (size_t g = 0; g < searched_model.garments.size(); ++g) {
-      const double ea = sa.last_reports[g].newton.energy.total(),
-                   eb = sb.last_reports[g].newton.energy.total(),
-                   ec = sc.last_reports[g].newton.energy.total();
-      EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
-      EXPECT_LE(ec, eb) << "garment " << g << " step " << k;
-      EXPECT_GT(sb.last_reports[g].newton.seconds, 0.0);
-      for (int v : searched_model.garments[g].cloth.pinned) {
-        EXPECT_EQ(sb.x_curr[g].row(v), sa.x_curr[g].row(v)) << "pin " << v;
-      }
-    }
-    sa = sb;  // all go on from the three-iteration state
-  }
+  step_three_variants(searched_model, three_model, ten_model,
+                      [&](int k, const SceneState&, const SceneState& sa, const SceneState& sb,
+                          const SceneState& sc) {
+                        for (size_t g = 0; g < searched_model.garments.size(); ++g) {
+                          const double ea = sa.last_reports[g].newton.energy.total(),
+                                       eb = sb.last_reports[g].newton.energy.total(),
+                                       ec = sc.last_reports[g].newton.energy.total();
+                          EXPECT_LT(eb, ea) << "garment " << g << " step " << k;
+                          EXPECT_LE(ec, eb) << "garment " << g << " step " << k;
+                          EXPECT_GT(sb.last_reports[g].newton.seconds, 0.0);
+                          for (int v : searched_model.garments[g].cloth.pinned) {
+                            EXPECT_EQ(sb.x_curr[g].row(v), sa.x_curr[g].row(v)) << "pin " << v;
+                          }
+                        }
+                      });
   const NetworkScene bad(", smoothing_iterations: 101");
   const std::string e = scene_error([&] { SceneConfig::load(bad.scene); });
   EXPECT_NE(e.find("solver.smoothing_iterations"), std::string::npos) << e;
